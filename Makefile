@@ -1,0 +1,95 @@
+# ptdyn build.  `make demo` and `make test` install what is missing (apt-get as root,
+# pip into .venv), build, and run.  Plain `make` only builds.
+SHELL := /bin/bash
+CC      ?= cc
+CXX     ?= c++
+BUILD   := build
+PY      := .venv/bin/python
+APT_PKGS := libsuitesparse-dev libcmocka-dev libeigen3-dev
+PIP_PKGS := pytest numpy cffi scipy
+
+SUITESPARSE_INC := /usr/include/suitesparse
+CORE_WARN := -std=c89 -pedantic -Wall -Wextra -Werror
+OPT       ?= -O2
+CFLAGS_CORE := $(CORE_WARN) $(OPT) -fPIC -Iinclude -Icsrc -I$(SUITESPARSE_INC)
+CFLAGS_TEST := -std=c99 -Wall -Wextra -O2 -g -Iinclude -Icsrc -I$(SUITESPARSE_INC)
+LDLIBS_CORE := -lklu -lamd -lcolamd -lbtf -lsuitesparseconfig -lm
+
+CORE_SRC := $(wildcard csrc/*.c)
+CORE_OBJ := $(patsubst csrc/%.c,$(BUILD)/obj/%.o,$(CORE_SRC))
+CLI_SRC  := $(wildcard csrc/cli/*.c)
+TEST_SRC := $(wildcard tests/c/test_*.c)
+TEST_BIN := $(patsubst tests/c/%.c,$(BUILD)/tests/%,$(TEST_SRC))
+TEST_SUPPORT := $(filter-out $(TEST_SRC),$(wildcard tests/c/*.c))
+
+.PHONY: all lib deps deps-apt deps-py test test-c test-py demo clean bench
+all: lib $(BUILD)/ptdyn
+
+lib: $(BUILD)/libptdyn.a $(BUILD)/libptdyn.so
+
+# ---------------------------------------------------------------- dependencies
+deps: deps-apt deps-py
+
+deps-apt: $(BUILD)/.deps-apt
+$(BUILD)/.deps-apt:
+	@mkdir -p $(BUILD)
+	@missing=""; \
+	for p in $(APT_PKGS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	command -v python3 >/dev/null 2>&1 || missing="$$missing python3 python3-venv"; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing Debian packages:$$missing"; \
+	  SUDO=""; [ "$$(id -u)" = 0 ] || SUDO=sudo; \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing; \
+	fi
+	@touch $@
+
+deps-py: .venv/.stamp
+.venv/.stamp: | $(BUILD)/.deps-apt
+	@if ! python3 -m venv .venv >/dev/null 2>&1; then \
+	  SUDO=""; [ "$$(id -u)" = 0 ] || SUDO=sudo; \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq python3-venv python3-pip; \
+	  rm -rf .venv; python3 -m venv .venv; fi
+	.venv/bin/pip install -q --disable-pip-version-check $(PIP_PKGS)
+	@touch $@
+
+# ---------------------------------------------------------------- library
+$(BUILD)/obj/%.o: csrc/%.c $(wildcard csrc/*.h) include/ptdyn.h | $(BUILD)/.deps-apt
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_CORE) -c $< -o $@
+
+$(BUILD)/libptdyn.a: $(CORE_OBJ)
+	ar rcs $@ $^
+
+$(BUILD)/libptdyn.so: $(CORE_OBJ)
+	$(CC) -shared -o $@ $^ $(LDLIBS_CORE)
+
+$(BUILD)/ptdyn: $(CLI_SRC) $(BUILD)/libptdyn.a
+	$(CC) $(CORE_WARN) $(OPT) -Iinclude -Icsrc $(CLI_SRC) $(BUILD)/libptdyn.a $(LDLIBS_CORE) -o $@
+
+# ---------------------------------------------------------------- tests
+$(BUILD)/tests/%: tests/c/%.c $(TEST_SUPPORT) $(wildcard tests/c/*.h) $(BUILD)/libptdyn.a
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_TEST) $< $(TEST_SUPPORT) $(BUILD)/libptdyn.a -lcmocka $(LDLIBS_CORE) -o $@
+
+test: deps all test-c test-py
+
+test-c: $(TEST_BIN)
+	@fail=0; for t in $(TEST_BIN); do echo "== $$t"; $$t || fail=1; done; exit $$fail
+
+test-py: deps-py all
+	@if ls tests/python/test_*.py >/dev/null 2>&1; then \
+	  $(PY) -X faulthandler -m pytest -q tests/python; \
+	else echo "no Python tests yet"; fi
+
+demo: deps all
+	@mkdir -p out
+	@if [ -f models/at4_shift12.ptd ] && [ -x $(BUILD)/ptdyn ]; then \
+	  $(BUILD)/ptdyn simulate models/at4_shift12.ptd --t-end 2.5 --dt 1e-4 --output-dt 1e-3 \
+	    --out out/at4_shift12.csv --events out/at4_shift12_events.csv --summary; \
+	else echo "reference model not available yet"; fi
+
+bench: deps all
+	@$(MAKE) -C bench run
+
+clean:
+	rm -rf $(BUILD) out

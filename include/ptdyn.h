@@ -1,0 +1,446 @@
+/*
+ * ptdyn -- multibody simulation of automotive power transmissions with exact stick-slip.
+ *
+ * Public C API (ANSI C89).  Lifecycle:
+ *   ptd_model_create -> ptd_add_* -> ptd_model_finalize -> ptd_model_step / ptd_model_advance
+ *   -> ptd_model_reset -> ptd_model_destroy.
+ * Every object is built from a *def* struct obtained from its ptd_default_*_def() function.
+ * Bodies and elements are named by 1-based integer ids (0 = none).  Every call returns a
+ * ptd_status (0 ok, < 0 error, > 0 warning); ptd_model_last_error() gives the message of the
+ * last failure, naming the element and the value at fault.  SI units throughout:
+ * rad, rad/s, rad/s^2, N*m, kg*m^2, N, m, s, J.  There is no global mutable state.
+ *
+ * This header is read by cffi: keep it free of function-like macros and of #include.
+ */
+#ifndef PTDYN_H
+#define PTDYN_H
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Status codes: 0 ok, < 0 error, > 0 warning. ptd_status_string() names each. */
+typedef enum ptd_status_code {
+    PTD_OK = 0,
+    PTD_WARN_EVENT_LOG_WRAPPED = 1,  /* older event-log entries were overwritten */
+    PTD_ERR_NOMEM = -1,              /* an allocation failed */
+    PTD_ERR_ARGUMENT = -2,           /* NULL pointer, bad size or bad enum value */
+    PTD_ERR_VALUE = -3,              /* a parameter value is out of range or not finite */
+    PTD_ERR_ID = -4,                 /* unknown body, element or input id */
+    PTD_ERR_PHASE = -5,              /* call not allowed before/after finalize */
+    PTD_ERR_TOPOLOGY = -6,           /* impossible connection, e.g. an element joining a body to itself */
+    PTD_ERR_SINGULAR = -7,           /* system matrix singular: a body without inertia path */
+    PTD_ERR_MODES = -8,              /* no consistent set of clutch modes found */
+    PTD_ERR_EVENTS = -9,             /* too many events within one step (chattering) */
+    PTD_ERR_NONFINITE = -10,         /* state or torque became NaN or infinite */
+    PTD_ERR_SOLVER = -11,            /* the sparse solver failed */
+    PTD_ERR_PARSE = -12,             /* malformed model file */
+    PTD_ERR_IO = -13,                /* file could not be read or written */
+    PTD_ERR_NAME = -14               /* duplicate or unknown name */
+} ptd_status_code;
+
+/** A status returned by every call; see ptd_status_code. */
+typedef int ptd_status;
+
+/** A 1-based id of a body, element or input; 0 means none. */
+typedef int ptd_id;
+
+/** Special body id meaning the ground (fixed housing); valid as the second body of brakes, joints, one-way clutches. */
+enum { PTD_GROUND = -1 };
+
+/** Operating mode of a friction element; also the CSV mode codes. */
+typedef enum ptd_mode {
+    PTD_MODE_SLIP_NEGATIVE = -1, /* slipping, w_a - w_b < 0 */
+    PTD_MODE_STUCK = 0,          /* clutch stuck / one-way clutch locked: constraint row active */
+    PTD_MODE_SLIP_POSITIVE = 1,  /* slipping, w_a - w_b > 0 */
+    PTD_MODE_OPEN = 2,           /* clutch without normal force / one-way clutch free (overrunning) */
+    PTD_MODE_NONE = 3,           /* element without modes (gear, spring, ...) */
+    PTD_MODE_AUTO = 4            /* initial mode only: derived from the initial speeds and loads */
+} ptd_mode;
+
+/** Aliases for one-way clutches. */
+enum { PTD_MODE_LOCKED = 0, PTD_MODE_FREE = 2 };
+
+/** Element kinds. */
+typedef enum ptd_element_kind {
+    PTD_JOINT = 1,
+    PTD_SPRING,
+    PTD_DAMPER,
+    PTD_GEAR,
+    PTD_PLANETARY,
+    PTD_CLUTCH,
+    PTD_BRAKE,
+    PTD_ONE_WAY_CLUTCH,
+    PTD_TORQUE_SOURCE,
+    PTD_ENGINE,
+    PTD_TORQUE_CONVERTER,
+    PTD_VEHICLE
+} ptd_element_kind;
+
+/** Opaque model; owns all memory it allocates. */
+typedef struct ptd_model ptd_model;
+
+/* ------------------------------------------------------------------ signals */
+
+/** Kinds of time-dependent inputs. */
+typedef enum ptd_signal_kind {
+    PTD_SIGNAL_CONSTANT = 0,
+    PTD_SIGNAL_TABLE,     /* piecewise linear in t, held constant outside the table */
+    PTD_SIGNAL_STEP,      /* value before t0, value_end from t0 on */
+    PTD_SIGNAL_RAMP,      /* value before t0, linear to value_end at t1, held after */
+    PTD_SIGNAL_SINE,      /* value + amplitude * sin(2 pi frequency t + phase) */
+    PTD_SIGNAL_EXTERNAL   /* set by the host with ptd_model_set_input before a step */
+} ptd_signal_kind;
+
+/** A time-dependent input by value; table arrays are borrowed and copied by the ptd_add_* call. */
+typedef struct ptd_signal {
+    ptd_signal_kind kind;   /* which of the fields below are used */
+    double value;           /* CONSTANT value; STEP/RAMP value before t0; SINE offset */
+    double value_end;       /* STEP value from t0; RAMP value from t1 */
+    double t0;              /* STEP switch time, RAMP start time [s] */
+    double t1;              /* RAMP end time [s] */
+    double amplitude;       /* SINE amplitude */
+    double frequency;       /* SINE frequency [Hz] */
+    double phase;           /* SINE phase [rad] */
+    int n_points;           /* TABLE number of points (>= 1) */
+    const double *times;    /* TABLE times [s], strictly increasing, n_points entries (borrowed) */
+    const double *values;   /* TABLE values, n_points entries (borrowed) */
+    ptd_id input;           /* EXTERNAL input id from ptd_model_add_input */
+} ptd_signal;
+
+/** A constant signal. */
+ptd_signal ptd_signal_constant(double value);
+/** A piecewise-linear table of n points (times strictly increasing [s]); arrays borrowed until the ptd_add_* call copies them. */
+ptd_signal ptd_signal_table(int n_points, const double *times, const double *values);
+/** A step from `before` to `after` at time t0 [s]. */
+ptd_signal ptd_signal_step(double t0, double before, double after);
+/** A ramp from `from` at t0 to `to` at t1 [s], constant outside. */
+ptd_signal ptd_signal_ramp(double t0, double t1, double from, double to);
+/** offset + amplitude * sin(2 pi frequency_hz t + phase_rad). */
+ptd_signal ptd_signal_sine(double offset, double amplitude, double frequency_hz, double phase_rad);
+/** A signal whose value the host sets with ptd_model_set_input; input from ptd_model_add_input. */
+ptd_signal ptd_signal_external(ptd_id input);
+
+/* ------------------------------------------------------------------ model */
+
+/** Numerical settings of a model. */
+typedef struct ptd_model_def {
+    double max_step;          /* maximum RK4 step h [s] (default 1e-4) */
+    double event_tolerance;   /* event location tolerance in time [s] (default 1e-10) */
+    int max_events_per_step;  /* events allowed within one host step before PTD_ERR_EVENTS (default 1000) */
+    int max_mode_iterations;  /* bound of the consistent-mode iteration (default 0 = 4 * switchable + 16) */
+    int cache_capacity;       /* factorizations kept, one per active set (default 32) */
+    int event_log_capacity;   /* events kept in the ring-buffer log (default 4096) */
+    double start_time;        /* initial time [s] (default 0) */
+} ptd_model_def;
+
+/** Default numerical settings. */
+ptd_model_def ptd_default_model_def(void);
+
+/** Create an empty model; *out receives it (owned by the caller, free with ptd_model_destroy). def may be NULL for defaults. */
+ptd_status ptd_model_create(const ptd_model_def *def, ptd_model **out);
+/** Destroy a model and all memory it owns; NULL is accepted. */
+void ptd_model_destroy(ptd_model *model);
+/** Message of the last error of this model (owned by the model, valid until the next call). */
+const char *ptd_model_last_error(const ptd_model *model);
+/** Static name of a status code, e.g. "PTD_ERR_VALUE: invalid parameter value". */
+const char *ptd_status_string(ptd_status status);
+/** Static name of a mode, e.g. "stuck". */
+const char *ptd_mode_string(ptd_mode mode);
+/** Static name of an element kind, e.g. "clutch". */
+const char *ptd_element_kind_string(ptd_element_kind kind);
+
+/* ------------------------------------------------------------------ bodies */
+
+/** A rotating member with one angle. */
+typedef struct ptd_body_def {
+    const char *name;   /* unique name (copied); NULL gives "body<id>" */
+    double inertia;     /* polar inertia [kg*m^2], >= 0; 0 allowed if constraints fix the body */
+    double angle;       /* initial angle [rad] */
+    double speed;       /* initial speed [rad/s] */
+} ptd_body_def;
+
+/** Default body: inertia 0.01 kg*m^2 at rest. */
+ptd_body_def ptd_default_body_def(void);
+/** Add a body; *out_id receives its id. */
+ptd_status ptd_add_body(ptd_model *model, const ptd_body_def *def, ptd_id *out_id);
+
+/* ------------------------------------------------------------------ elements */
+
+/** Rigid joint: w_a = w_b (b may be PTD_GROUND: the body is held fixed). */
+typedef struct ptd_joint_def {
+    const char *name;   /* unique name (copied); NULL gives "element<id>" */
+    ptd_id a;           /* first body */
+    ptd_id b;           /* second body or PTD_GROUND */
+} ptd_joint_def;
+/** Default joint (bodies unset). */
+ptd_joint_def ptd_default_joint_def(void);
+/** Add a rigid joint; tau = torque transmitted from a to b [N*m]. */
+ptd_status ptd_add_joint(ptd_model *model, const ptd_joint_def *def, ptd_id *out_id);
+
+/** Torsional spring: tau = stiffness * (phi_a - phi_b - free_angle), transmitted from a to b. */
+typedef struct ptd_spring_def {
+    const char *name;
+    ptd_id a;
+    ptd_id b;               /* body or PTD_GROUND */
+    double stiffness;       /* [N*m/rad], >= 0 */
+    double free_angle;      /* twist at which the spring is unloaded [rad] (default 0) */
+} ptd_spring_def;
+/** Default spring (bodies unset, stiffness 0). */
+ptd_spring_def ptd_default_spring_def(void);
+/** Add a spring. */
+ptd_status ptd_add_spring(ptd_model *model, const ptd_spring_def *def, ptd_id *out_id);
+
+/** Torsional damper: tau = damping * (w_a - w_b), transmitted from a to b. */
+typedef struct ptd_damper_def {
+    const char *name;
+    ptd_id a;
+    ptd_id b;               /* body or PTD_GROUND */
+    double damping;         /* [N*m*s/rad], >= 0 */
+} ptd_damper_def;
+/** Default damper. */
+ptd_damper_def ptd_default_damper_def(void);
+/** Add a damper. */
+ptd_status ptd_add_damper(ptd_model *model, const ptd_damper_def *def, ptd_id *out_id);
+
+/** Simple gear: w_input = ratio * w_output.  Give ratio, or tooth counts (ratio = -/+ teeth_output/teeth_input). */
+typedef struct ptd_gear_def {
+    const char *name;
+    ptd_id input;
+    ptd_id output;
+    double ratio;           /* w_input / w_output (signed, nonzero); 0 = use tooth counts */
+    int teeth_input;        /* tooth count of the input gear */
+    int teeth_output;       /* tooth count of the output gear */
+    int internal;           /* nonzero: internal mesh (same direction), else external (reversing) */
+} ptd_gear_def;
+/** Default gear (ratio 0: tooth counts must be given). */
+ptd_gear_def ptd_default_gear_def(void);
+/** Add a gear; tau = torque delivered by the input body into the gear [N*m]. */
+ptd_status ptd_add_gear(ptd_model *model, const ptd_gear_def *def, ptd_id *out_id);
+
+/** Simple planetary set: w_sun + k w_ring - (1+k) w_carrier = 0, k = teeth_ring/teeth_sun. */
+typedef struct ptd_planetary_def {
+    const char *name;
+    ptd_id sun;
+    ptd_id ring;
+    ptd_id carrier;
+    int teeth_sun;
+    int teeth_ring;         /* > teeth_sun, and teeth_ring - teeth_sun even when planet is given */
+    ptd_id planet;          /* 0: massless planets; else a body for the planets' spin (inertia of all planets) */
+} ptd_planetary_def;
+/** Default planetary set. */
+ptd_planetary_def ptd_default_planetary_def(void);
+/** Add a planetary set; tau = torque delivered by the sun into the set [N*m] (ring -k tau... see docs). */
+ptd_status ptd_add_planetary(ptd_model *model, const ptd_planetary_def *def, ptd_id *out_id);
+
+/** Multi-plate clutch between a and b, or brake (b = PTD_GROUND). */
+typedef struct ptd_clutch_def {
+    const char *name;
+    ptd_id a;
+    ptd_id b;                   /* second body; PTD_GROUND makes it a brake */
+    int faces;                  /* number of friction faces, >= 1 */
+    double r_eff;               /* effective friction radius [m], > 0 */
+    double mu_static;           /* static friction coefficient, >= mu_kinetic at zero slip */
+    double mu_kinetic;          /* kinetic friction coefficient when no table is given */
+    int n_mu_points;            /* 0, or the number of points of the kinetic table */
+    const double *mu_slip_speeds; /* |w_a - w_b| [rad/s] of the kinetic table, increasing (borrowed) */
+    const double *mu_values;    /* kinetic coefficients of the table (borrowed) */
+    ptd_signal force;           /* actuation (normal) force [N]; <= 0 means open */
+    ptd_mode initial_mode;      /* PTD_MODE_AUTO (default), STUCK, SLIP_*, OPEN */
+} ptd_clutch_def;
+/** Default clutch: 1 face, r_eff 0.1 m, mu 0.1/0.1, force 0 (open), mode auto. */
+ptd_clutch_def ptd_default_clutch_def(void);
+/** Default brake: as the clutch, with b = PTD_GROUND. */
+ptd_clutch_def ptd_default_brake_def(void);
+/** Add a clutch (or a brake when b = PTD_GROUND); tau = torque transmitted from a to b [N*m]. */
+ptd_status ptd_add_clutch(ptd_model *model, const ptd_clutch_def *def, ptd_id *out_id);
+/** Add a brake: b must be PTD_GROUND. */
+ptd_status ptd_add_brake(ptd_model *model, const ptd_clutch_def *def, ptd_id *out_id);
+
+/** One-way clutch: free while free_direction*(w_a - w_b) > 0, locks to prevent the opposite. */
+typedef struct ptd_one_way_clutch_def {
+    const char *name;
+    ptd_id a;
+    ptd_id b;               /* body or PTD_GROUND */
+    int free_direction;     /* +1 (default): a may overrun b forward; -1: backward */
+    ptd_mode initial_mode;  /* PTD_MODE_AUTO, PTD_MODE_LOCKED or PTD_MODE_FREE */
+} ptd_one_way_clutch_def;
+/** Default one-way clutch (free_direction +1, auto). */
+ptd_one_way_clutch_def ptd_default_one_way_clutch_def(void);
+/** Add a one-way clutch; tau = torque transmitted from a to b [N*m]. */
+ptd_status ptd_add_one_way_clutch(ptd_model *model, const ptd_one_way_clutch_def *def, ptd_id *out_id);
+
+/** External torque on a body. */
+typedef struct ptd_torque_source_def {
+    const char *name;
+    ptd_id body;
+    ptd_signal torque;      /* [N*m], positive in the body's positive direction */
+} ptd_torque_source_def;
+/** Default torque source (torque 0). */
+ptd_torque_source_def ptd_default_torque_source_def(void);
+/** Add a torque source; tau = applied torque [N*m]. */
+ptd_status ptd_add_torque_source(ptd_model *model, const ptd_torque_source_def *def, ptd_id *out_id);
+
+/** Engine: torque map over speed [rpm] x throttle [0..1], bilinear, clamped at the ends. */
+typedef struct ptd_engine_def {
+    const char *name;
+    ptd_id body;                /* crankshaft body (its inertia is the engine's) */
+    int n_speeds;               /* >= 1 */
+    const double *speeds_rpm;   /* increasing [rpm], n_speeds entries (borrowed) */
+    int n_throttles;            /* >= 1 */
+    const double *throttles;    /* increasing, n_throttles entries (borrowed) */
+    const double *torque;       /* [N*m], row-major n_throttles x n_speeds: torque[i*n_speeds+j] (borrowed) */
+    ptd_signal throttle;        /* throttle signal [0..1] */
+} ptd_engine_def;
+/** Default engine (empty map). */
+ptd_engine_def ptd_default_engine_def(void);
+/** Add an engine; tau = engine torque on the body [N*m]. */
+ptd_status ptd_add_engine(ptd_model *model, const ptd_engine_def *def, ptd_id *out_id);
+
+/** Torque converter: T_pump = (n_pump/K(SR))^2 [n in rpm], T_turbine = TR(SR) T_pump, SR = w_t/w_p. */
+typedef struct ptd_torque_converter_def {
+    const char *name;
+    ptd_id pump;
+    ptd_id turbine;
+    int n_points;               /* >= 2 */
+    const double *speed_ratio;  /* increasing SR values (borrowed) */
+    const double *capacity;     /* K [rpm/sqrt(N*m)], > 0; HUGE_VAL = no torque (borrowed) */
+    const double *torque_ratio; /* TR, > 0 (borrowed) */
+} ptd_torque_converter_def;
+/** Default torque converter (no tables). */
+ptd_torque_converter_def ptd_default_torque_converter_def(void);
+/** Add a torque converter; tau = pump torque absorbed [N*m]. */
+ptd_status ptd_add_torque_converter(ptd_model *model, const ptd_torque_converter_def *def, ptd_id *out_id);
+
+/** Vehicle road load on the wheel body; adds mass*radius^2 to the wheel inertia. */
+typedef struct ptd_vehicle_def {
+    const char *name;
+    ptd_id wheel;
+    double mass;                /* [kg], > 0 */
+    double radius;              /* rolling radius [m], > 0 */
+    double rolling_resistance;  /* f_r [-], >= 0 */
+    double air_density;         /* [kg/m^3] (default 1.2) */
+    double drag_area;           /* C_d * A [m^2] */
+    double gravity;             /* [m/s^2] (default 9.81) */
+    ptd_signal grade;           /* road grade angle [rad], positive uphill */
+} ptd_vehicle_def;
+/** Default vehicle (mass and radius unset). */
+ptd_vehicle_def ptd_default_vehicle_def(void);
+/** Add a vehicle; tau = road torque resisting the wheel [N*m]. */
+ptd_status ptd_add_vehicle(ptd_model *model, const ptd_vehicle_def *def, ptd_id *out_id);
+
+/** Declare an external input; *out_id is used by ptd_signal_external and ptd_model_set_input. */
+ptd_status ptd_model_add_input(ptd_model *model, const char *name, double initial_value, ptd_id *out_id);
+
+/* ------------------------------------------------------------------ run */
+
+/** Freeze the structure, allocate everything, find consistent initial modes and factor the first set. */
+ptd_status ptd_model_finalize(ptd_model *model);
+/** Advance the model by dt [s] (the host's fixed step); RK4 substeps of at most max_step, events inside. */
+ptd_status ptd_model_step(ptd_model *model, double dt);
+/** Advance the model to the absolute time t_end [s]. */
+ptd_status ptd_model_advance(ptd_model *model, double t_end);
+/** Return to the initial state and modes (time = start_time); factorizations stay cached. */
+ptd_status ptd_model_reset(ptd_model *model);
+/** Set the value of an external input (effective from the next step). */
+ptd_status ptd_model_set_input(ptd_model *model, ptd_id input, double value);
+/** Override the initial state of a body before finalize or after reset. */
+ptd_status ptd_body_set_initial(ptd_model *model, ptd_id body, double angle, double speed);
+
+/* ------------------------------------------------------------------ outputs */
+
+/** State of a body after the last step. */
+typedef struct ptd_body_state {
+    double angle;         /* [rad] */
+    double speed;         /* [rad/s] */
+    double acceleration;  /* [rad/s^2] */
+} ptd_body_state;
+
+/** State of an element after the last step. */
+typedef struct ptd_element_state {
+    double torque;        /* transmitted torque tau [N*m] (lambda for constraints, computed torque for forces) */
+    ptd_mode mode;        /* PTD_MODE_NONE for elements without modes */
+    double slip;          /* relative speed w_a - w_b [rad/s] (clutches, one-way clutches, joints; else 0) */
+    double capacity;      /* static torque capacity now [N*m] (clutches, brakes; else 0) */
+    double energy;        /* energy dissipated so far [J] (clutches, brakes, dampers, converter) */
+} ptd_element_state;
+
+/** Summary of the model and its solver. */
+typedef struct ptd_model_info {
+    int n_bodies;
+    int n_elements;
+    int n_fixed_rows;      /* constraint rows always active */
+    int n_switchable;      /* clutches, brakes, one-way clutches */
+    int n_active_rows;     /* fixed + stuck rows in the current active set (after redundancy removal) */
+    int n_redundant;       /* stuck elements whose row is implied by others (carry no torque) */
+    int dof;               /* n_bodies - rank(A_S) */
+    unsigned long active_mask; /* bit i = switchable element i (creation order) stuck, first bits only */
+    double time;           /* [s] */
+    long n_steps;          /* accepted RK4 steps */
+    long n_events;         /* mode transitions applied */
+    long n_analyze;        /* klu_analyze calls */
+    long n_factor;         /* klu_factor calls */
+    long n_solve;          /* klu_solve calls */
+    long n_cache_hits;     /* active-set changes served from the cache */
+    long n_alloc;          /* allocations made by ptdyn itself (not counting KLU) */
+} ptd_model_info;
+
+/** Fill *out with the model summary. */
+ptd_status ptd_model_get_info(const ptd_model *model, ptd_model_info *out);
+/** Current time [s]. */
+ptd_status ptd_model_get_time(const ptd_model *model, double *out_time);
+/** Degrees of freedom of the current active set. */
+ptd_status ptd_model_get_dof(const ptd_model *model, int *out_dof);
+/** State of one body. */
+ptd_status ptd_body_get_state(const ptd_model *model, ptd_id body, ptd_body_state *out);
+/** State of one element. */
+ptd_status ptd_element_get_state(const ptd_model *model, ptd_id element, ptd_element_state *out);
+/** Torque [N*m] that an element applies on one of its bodies now. */
+ptd_status ptd_element_torque_on(const ptd_model *model, ptd_id element, ptd_id body, double *out_torque);
+/** Copy all body speeds [rad/s] into out (n = n_bodies entries, index id-1). */
+ptd_status ptd_model_get_speeds(const ptd_model *model, double *out, int n);
+/** Copy all body angles [rad] into out (n = n_bodies entries). */
+ptd_status ptd_model_get_angles(const ptd_model *model, double *out, int n);
+/** Copy all body accelerations [rad/s^2] into out (n = n_bodies entries). */
+ptd_status ptd_model_get_accelerations(const ptd_model *model, double *out, int n);
+/** Largest constraint residual |A_S w| over the active rows [rad/s]. */
+ptd_status ptd_model_constraint_residual(const ptd_model *model, double *out);
+
+/** One mode transition. */
+typedef struct ptd_event {
+    double time;      /* [s] */
+    ptd_id element;
+    ptd_mode from;
+    ptd_mode to;
+} ptd_event;
+/** Total number of events since finalize/reset (may exceed the log capacity). */
+ptd_status ptd_model_event_count(const ptd_model *model, long *out_count);
+/** Event number index (0-based, of the total); PTD_WARN_EVENT_LOG_WRAPPED-style PTD_ERR_ID if no longer kept. */
+ptd_status ptd_model_get_event(const ptd_model *model, long index, ptd_event *out);
+
+/* ------------------------------------------------------------------ lookup */
+
+/** Number of bodies. */
+int ptd_model_body_count(const ptd_model *model);
+/** Number of elements. */
+int ptd_model_element_count(const ptd_model *model);
+/** Name of a body (owned by the model), or NULL for a bad id. */
+const char *ptd_body_name(const ptd_model *model, ptd_id body);
+/** Name of an element (owned by the model), or NULL for a bad id. */
+const char *ptd_element_name(const ptd_model *model, ptd_id element);
+/** Kind of an element, or 0 for a bad id. */
+int ptd_element_kind(const ptd_model *model, ptd_id element);
+/** Whether an element has modes (clutch, brake, one-way clutch). */
+int ptd_element_has_mode(const ptd_model *model, ptd_id element);
+/** Body id by name. */
+ptd_status ptd_model_find_body(const ptd_model *model, const char *name, ptd_id *out_id);
+/** Element id by name. */
+ptd_status ptd_model_find_element(const ptd_model *model, const char *name, ptd_id *out_id);
+/** Input id by name. */
+ptd_status ptd_model_find_input(const ptd_model *model, const char *name, ptd_id *out_id);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* PTDYN_H */
