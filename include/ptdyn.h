@@ -439,6 +439,13 @@ ptd_status ptd_model_find_element(const ptd_model *model, const char *name, ptd_
 /** Input id by name. */
 ptd_status ptd_model_find_input(const ptd_model *model, const char *name, ptd_id *out_id);
 
+/* ------------------------------------------------------------------ model files (.ptd) */
+
+/** Parse a .ptd model file into a new, not yet finalized model (*out, caller-owned; NULL on failure); message (message_size bytes, caller-owned) receives "file:line:col: ..." on failure. def may be NULL; options in the file override it. */
+ptd_status ptd_model_load_file(const char *path, const ptd_model_def *def, ptd_model **out, char *message, int message_size);
+/** As ptd_model_load_file, from text in memory; origin names the text in messages. */
+ptd_status ptd_model_load_string(const char *text, const char *origin, const ptd_model_def *def, ptd_model **out, char *message, int message_size);
+
 #ifdef __cplusplus
 }
 #endif
