@@ -1,0 +1,657 @@
+/*
+ * ptdyn -- command-line program: check a model file, simulate it to CSV, summarise a shift.
+ * Uses the public API (ptdyn.h) and the loader's private extras (parser.h) only.
+ * Usage and file formats: docs/model-format.md.
+ */
+#include <float.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ptdyn.h"
+#include "parser.h"
+
+#define MSG_SIZE 1024
+#define MAX_OUT_TERMS 8
+
+static const char *const usage_lines[] = {
+    "usage: ptdyn simulate MODEL.ptd --t-end T --dt H [--output-dt D] [--out FILE.csv]\n",
+    "                      [--events FILE.csv] [--summary]\n",
+    "       ptdyn check MODEL.ptd [--ratio IN OUT]\n",
+    "  simulate  integrate from the start time to T (absolute, s) with RK4 steps of at most H (s),\n",
+    "            writing a CSV row every D s (default H) to FILE.csv ('-' = standard output);\n",
+    "            --events writes the mode transitions, --summary prints shift-quality figures.\n",
+    "  check     load and finalize, print bodies, elements, constraint rows and the initial DOF;\n",
+    "            --ratio prints w_IN / w_OUT at the initial state.\n",
+    NULL
+};
+
+static void print_usage(FILE *f)
+{
+    int i;
+    for (i = 0; usage_lines[i] != NULL; i++) {
+        fputs(usage_lines[i], f);
+    }
+}
+
+static int usage(const char *why)
+{
+    if (why != NULL) {
+        fprintf(stderr, "ptdyn: %s\n", why);
+    }
+    print_usage(stderr);
+    return 2;
+}
+
+static int fail_core(const ptd_model *m, ptd_status st, const char *what)
+{
+    const char *msg = m ? ptd_model_last_error(m) : NULL;
+    if (msg == NULL || msg[0] == '\0') {
+        msg = ptd_status_string(st);
+    }
+    if (what != NULL) {
+        fprintf(stderr, "ptdyn: %s: %s\n", what, msg);
+    } else {
+        fprintf(stderr, "ptdyn: %s\n", msg);
+    }
+    return 1;
+}
+
+static int is_finite(double x)
+{
+    return x == x && x <= DBL_MAX && x >= -DBL_MAX;
+}
+
+/* A finite number from a command-line argument. */
+static int arg_number(const char *s, double *out)
+{
+    char *end;
+    double x;
+    if (s == NULL || *s == '\0') {
+        return -1;
+    }
+    x = strtod(s, &end);
+    if (*end != '\0' || !is_finite(x)) {
+        return -1;
+    }
+    *out = x;
+    return 0;
+}
+
+static ptd_status load(const char *path, ptd_model_def *def, ptd_load_extra *extra, ptd_model **m)
+{
+    char msg[MSG_SIZE];
+    ptd_status st = ptd_load_file_ex(path, def, extra, m, msg, (int)sizeof msg);
+    if (st < 0) {
+        fprintf(stderr, "ptdyn: %s\n", msg[0] ? msg : ptd_status_string(st));
+    }
+    return st;
+}
+
+static const char *mode_name(int mode)
+{
+    return ptd_mode_string((ptd_mode)mode);
+}
+
+/* ------------------------------------------------------------------ check */
+
+static int cmd_check(int argc, char **argv)
+{
+    const char *path = NULL, *r_in = NULL, *r_out = NULL;
+    ptd_model *m = NULL;
+    ptd_load_extra extra;
+    ptd_model_info info;
+    ptd_status st;
+    int i, nb, ne, first;
+    double *w = NULL;
+    for (i = 2; i < argc; i++) {
+        if (strcmp(argv[i], "--ratio") == 0) {
+            if (i + 2 >= argc) {
+                return usage("--ratio needs two body names");
+            }
+            r_in = argv[i + 1];
+            r_out = argv[i + 2];
+            i += 2;
+        } else if (argv[i][0] == '-' && argv[i][1] != '\0') {
+            fprintf(stderr, "ptdyn: unknown option '%.100s'\n", argv[i]);
+            return usage(NULL);
+        } else if (path == NULL) {
+            path = argv[i];
+        } else {
+            return usage("only one model file");
+        }
+    }
+    if (path == NULL) {
+        return usage("check needs a model file");
+    }
+    memset(&extra, 0, sizeof extra);
+    if (load(path, NULL, &extra, &m) < 0) {
+        return 1;
+    }
+    st = ptd_model_finalize(m);
+    if (st < 0) {
+        fail_core(m, st, path);
+        ptd_model_destroy(m);
+        return 1;
+    }
+    nb = ptd_model_body_count(m);
+    ne = ptd_model_element_count(m);
+    w = (double *)malloc((size_t)(nb > 0 ? nb : 1) * sizeof(double));
+    if (w == NULL || ptd_model_get_speeds(m, w, nb) < 0 || ptd_model_get_info(m, &info) < 0) {
+        free(w);
+        st = fail_core(m, PTD_ERR_NOMEM, path);
+        ptd_model_destroy(m);
+        return st;
+    }
+    printf("model %s: %d bodies, %d elements\n", path, nb, ne);
+    printf("bodies:\n  %3s  %-16s %22s\n", "id", "name", "speed [rad/s]");
+    for (i = 1; i <= nb; i++) {
+        printf("  %3d  %-16s %22.13g\n", i, ptd_body_name(m, i), w[i - 1]);
+    }
+    printf("elements:\n  %3s  %-16s %-18s %s\n", "id", "name", "kind", "mode");
+    for (i = 1; i <= ne; i++) {
+        ptd_element_state es;
+        const char *mode = "-";
+        if (ptd_element_has_mode(m, i) && ptd_element_get_state(m, i, &es) == PTD_OK) {
+            mode = mode_name(es.mode);
+        }
+        printf("  %3d  %-16s %-18s %s\n", i, ptd_element_name(m, i),
+               ptd_element_kind_string(ptd_element_kind(m, i)), mode);
+    }
+    printf("fixed constraint rows: %d\n", info.n_fixed_rows);
+    printf("switchable elements: %d", info.n_switchable);
+    first = 1;
+    for (i = 1; i <= ne; i++) {
+        if (ptd_element_has_mode(m, i)) {
+            printf("%s%s", first ? " (" : ", ", ptd_element_name(m, i));
+            first = 0;
+        }
+    }
+    printf("%s\n", first ? "" : ")");
+    printf("active constraint rows: %d (redundant stuck elements: %d)\n", info.n_active_rows, info.n_redundant);
+    printf("dof (initial configuration): %d\n", info.dof);
+    if (r_in != NULL) {
+        ptd_id a = 0, b = 0;
+        if (ptd_model_find_body(m, r_in, &a) != PTD_OK || a <= 0 || ptd_model_find_body(m, r_out, &b) != PTD_OK ||
+            b <= 0) {
+            fprintf(stderr, "ptdyn: --ratio: unknown body '%.100s'\n", (a <= 0) ? r_in : r_out);
+            free(w);
+            ptd_model_destroy(m);
+            return 1;
+        }
+        if (w[b - 1] == 0.0) {
+            printf("ratio %s/%s: undefined (w_%s = 0)\n", r_in, r_out, r_out);
+        } else {
+            printf("ratio %s/%s = %.10g\n", r_in, r_out, w[a - 1] / w[b - 1]);
+        }
+    }
+    free(w);
+    ptd_model_destroy(m);
+    return 0;
+}
+
+/* ------------------------------------------------------------------ simulate */
+
+typedef struct run {
+    ptd_model *m;
+    int nb, ne;
+    double *phi, *w, *a;
+    FILE *out;
+    /* summary series */
+    int want_summary;
+    ptd_id out_body;
+    ptd_id out_terms[MAX_OUT_TERMS];
+    int n_out_terms;
+    long n_rows, cap_rows;
+    double *s_t, *s_a, *s_tq;
+} run;
+
+static ptd_status write_header(run *r)
+{
+    int i;
+    fputs("t", r->out);
+    for (i = 1; i <= r->nb; i++) {
+        const char *n = ptd_body_name(r->m, i);
+        fprintf(r->out, ",%s.phi,%s.w,%s.a", n, n, n);
+    }
+    for (i = 1; i <= r->ne; i++) {
+        fprintf(r->out, ",%s.tau", ptd_element_name(r->m, i));
+    }
+    for (i = 1; i <= r->ne; i++) {
+        if (ptd_element_has_mode(r->m, i)) {
+            const char *n = ptd_element_name(r->m, i);
+            fprintf(r->out, ",%s.mode,%s.slip", n, n);
+        }
+    }
+    fputs(",dof\n", r->out);
+    return PTD_OK;
+}
+
+/* One output row (CSV and/or summary series). */
+static ptd_status write_row(run *r)
+{
+    ptd_status st;
+    double t;
+    int i, dof = 0;
+    if ((st = ptd_model_get_time(r->m, &t)) < 0 || (st = ptd_model_get_angles(r->m, r->phi, r->nb)) < 0 ||
+        (st = ptd_model_get_speeds(r->m, r->w, r->nb)) < 0 ||
+        (st = ptd_model_get_accelerations(r->m, r->a, r->nb)) < 0 || (st = ptd_model_get_dof(r->m, &dof)) < 0) {
+        return st;
+    }
+    if (r->out != NULL) {
+        fprintf(r->out, "%.17g", t);
+        for (i = 0; i < r->nb; i++) {
+            fprintf(r->out, ",%.17g,%.17g,%.17g", r->phi[i], r->w[i], r->a[i]);
+        }
+        for (i = 1; i <= r->ne; i++) {
+            ptd_element_state es;
+            if ((st = ptd_element_get_state(r->m, i, &es)) < 0) {
+                return st;
+            }
+            fprintf(r->out, ",%.17g", es.torque);
+        }
+        for (i = 1; i <= r->ne; i++) {
+            if (ptd_element_has_mode(r->m, i)) {
+                ptd_element_state es;
+                if ((st = ptd_element_get_state(r->m, i, &es)) < 0) {
+                    return st;
+                }
+                fprintf(r->out, ",%d,%.17g", (int)es.mode, es.slip);
+            }
+        }
+        fprintf(r->out, ",%d\n", dof);
+    }
+    if (r->want_summary) {
+        double tq = 0.0;
+        if (r->n_rows == r->cap_rows) {
+            long ncap = r->cap_rows ? r->cap_rows * 2 : 4096;
+            double *nt = (double *)realloc(r->s_t, (size_t)ncap * sizeof(double));
+            double *na, *nq;
+            if (nt == NULL) {
+                return PTD_ERR_NOMEM;
+            }
+            r->s_t = nt;
+            na = (double *)realloc(r->s_a, (size_t)ncap * sizeof(double));
+            if (na == NULL) {
+                return PTD_ERR_NOMEM;
+            }
+            r->s_a = na;
+            nq = (double *)realloc(r->s_tq, (size_t)ncap * sizeof(double));
+            if (nq == NULL) {
+                return PTD_ERR_NOMEM;
+            }
+            r->s_tq = nq;
+            r->cap_rows = ncap;
+        }
+        for (i = 0; i < r->n_out_terms; i++) {
+            ptd_element_state es;
+            if ((st = ptd_element_get_state(r->m, r->out_terms[i], &es)) < 0) {
+                return st;
+            }
+            tq += es.torque;
+        }
+        r->s_t[r->n_rows] = t;
+        r->s_a[r->n_rows] = r->a[r->out_body - 1];
+        r->s_tq[r->n_rows] = tq;
+        r->n_rows++;
+    }
+    return PTD_OK;
+}
+
+static int is_friction(const ptd_model *m, ptd_id e)
+{
+    int k = ptd_element_kind(m, e);
+    return k == PTD_CLUTCH || k == PTD_BRAKE;
+}
+
+static void print_summary(run *r, const char *out_torque_spec)
+{
+    long n = 0, i, k;
+    ptd_event *ev = NULL;
+    long i_on = -1, i_rel = -1, i_end = -1, first = 0;
+    double t_end_run = r->n_rows ? r->s_t[r->n_rows - 1] : 0.0;
+    double t_s = 0.0, t_w1;
+    ptd_id on = 0;
+    int e;
+
+    ptd_model_event_count(r->m, &n);
+    if (n > 0) {
+        ev = (ptd_event *)malloc((size_t)n * sizeof(ptd_event));
+    }
+    k = 0;
+    for (i = 0; ev != NULL && i < n; i++) {
+        if (ptd_model_get_event(r->m, i, &ev[k]) == PTD_OK) {
+            k++;
+        } else if (k == 0) {
+            first = i + 1;      /* no longer in the log */
+        }
+    }
+    n = ev ? k : 0;
+
+    printf("shift summary (output body %s, output torque %s)\n", ptd_body_name(r->m, r->out_body),
+           out_torque_spec ? out_torque_spec : "none");
+    if (first > 0) {
+        printf("  note: the first %ld events are no longer in the event log\n", first);
+    }
+    printf("  events: %ld\n", n);
+    for (i = 0; i < n && i < 20; i++) {
+        printf("    t = %.9f s  %-12s %s -> %s\n", ev[i].time, ptd_element_name(r->m, ev[i].element),
+               mode_name(ev[i].from), mode_name(ev[i].to));
+    }
+    for (i = 0; i < n; i++) {
+        if (is_friction(r->m, ev[i].element) && ev[i].from == PTD_MODE_OPEN && ev[i].to != PTD_MODE_OPEN) {
+            i_on = i;
+            break;
+        }
+    }
+    if (i_on < 0) {
+        printf("  no shift found (no clutch or brake leaves open)\n");
+    } else {
+        on = ev[i_on].element;
+        t_s = ev[i_on].time;
+        for (i = i_on + 1; i < n; i++) {
+            if (ev[i].element != on && ((ev[i].from == PTD_MODE_STUCK && ev[i].to != PTD_MODE_STUCK) ||
+                                        (ev[i].to == PTD_MODE_OPEN && ev[i].from != PTD_MODE_OPEN))) {
+                i_rel = i;
+                break;
+            }
+        }
+        for (i = (i_rel >= 0 ? i_rel : i_on) + 1; i < n; i++) {
+            if (ev[i].element == on && ev[i].to == PTD_MODE_STUCK) {
+                i_end = i;
+                break;
+            }
+        }
+        printf("  shift start: t = %.6f s (%s %s -> %s)\n", t_s, ptd_element_name(r->m, on),
+               mode_name(ev[i_on].from), mode_name(ev[i_on].to));
+        if (i_rel >= 0) {
+            printf("  torque phase:  %.6f s  (%.6f .. %.6f s, ends as %s goes %s -> %s)\n", ev[i_rel].time - t_s,
+                   t_s, ev[i_rel].time, ptd_element_name(r->m, ev[i_rel].element), mode_name(ev[i_rel].from),
+                   mode_name(ev[i_rel].to));
+        } else {
+            printf("  torque phase:  n/a (no other element released)\n");
+        }
+        if (i_rel >= 0 && i_end >= 0) {
+            printf("  inertia phase: %.6f s  (%.6f .. %.6f s, ends as %s sticks)\n", ev[i_end].time - ev[i_rel].time,
+                   ev[i_rel].time, ev[i_end].time, ptd_element_name(r->m, on));
+        } else {
+            printf("  inertia phase: n/a (%s did not become stuck after a release)\n", ptd_element_name(r->m, on));
+        }
+    }
+    printf("  energy dissipated over the run:\n");
+    for (e = 1; e <= r->ne; e++) {
+        ptd_element_state es;
+        if (is_friction(r->m, e) && ptd_element_get_state(r->m, e, &es) == PTD_OK) {
+            printf("    %-12s %-6s %14.6f J\n", ptd_element_name(r->m, e),
+                   ptd_element_kind_string(ptd_element_kind(r->m, e)), es.energy);
+        }
+    }
+    if (i_on >= 0 && r->n_rows > 0) {
+        double amax = -HUGE_VAL, amin = HUGE_VAL, tqmin = HUGE_VAL, t_tqmin = 0.0, tq_ref;
+        long cnt = 0, iref = 0;
+        t_w1 = i_end >= 0 ? ev[i_end].time + 0.3 : t_end_run;
+        if (t_w1 > t_end_run) {
+            t_w1 = t_end_run;
+        }
+        for (i = 0; i < r->n_rows; i++) {
+            if (r->s_t[i] < t_s) {
+                iref = i;
+            }
+            if (r->s_t[i] >= t_s && r->s_t[i] <= t_w1) {
+                cnt++;
+                if (r->s_a[i] > amax) {
+                    amax = r->s_a[i];
+                }
+                if (r->s_a[i] < amin) {
+                    amin = r->s_a[i];
+                }
+                if (r->s_tq[i] < tqmin) {
+                    tqmin = r->s_tq[i];
+                    t_tqmin = r->s_t[i];
+                }
+            }
+        }
+        printf("  shift window: %.6f .. %.6f s (%ld output rows)\n", t_s, t_w1, cnt);
+        if (cnt > 0) {
+            printf("  output acceleration (%s): peak %.6g rad/s^2, peak-to-peak %.6g rad/s^2 (min %.6g, max %.6g)\n",
+                   ptd_body_name(r->m, r->out_body), fabs(amax) >= fabs(amin) ? amax : amin, amax - amin, amin,
+                   amax);
+            if (r->n_out_terms > 0) {
+                tq_ref = r->s_tq[iref];
+                printf("  output torque: %.6g N m before the shift (t = %.6f s), minimum %.6g N m at t = %.6f s",
+                       tq_ref, r->s_t[iref], tqmin, t_tqmin);
+                if (tq_ref != 0.0) {
+                    printf(", dip %.3f %%\n", 100.0 * (tq_ref - tqmin) / fabs(tq_ref));
+                } else {
+                    printf(", dip n/a (zero torque before the shift)\n");
+                }
+            } else {
+                printf("  output torque: n/a (no 'option output_torque' in the model)\n");
+            }
+        }
+    }
+    free(ev);
+}
+
+static ptd_status write_events(const ptd_model *m, FILE *f)
+{
+    long n = 0, i;
+    ptd_status st = ptd_model_event_count(m, &n);
+    if (st < 0) {
+        return st;
+    }
+    fputs("t,element,from,to\n", f);
+    for (i = 0; i < n; i++) {
+        ptd_event e;
+        if (ptd_model_get_event(m, i, &e) != PTD_OK) {
+            continue;       /* overwritten in the ring buffer */
+        }
+        fprintf(f, "%.17g,%s,%d,%d\n", e.time, ptd_element_name(m, e.element), (int)e.from, (int)e.to);
+    }
+    return PTD_OK;
+}
+
+static int cmd_simulate(int argc, char **argv)
+{
+    const char *path = NULL, *out_path = NULL, *ev_path = NULL, *spec;
+    double t_end = 0.0, dt = 0.0, out_dt = 0.0, t0 = 0.0;
+    int have_t = 0, have_dt = 0, have_odt = 0, summary = 0, i, rc = 0;
+    ptd_model_def def;
+    ptd_load_extra extra;
+    ptd_status st;
+    run r;
+    long j;
+    static char outbuf[1 << 20];
+
+    for (i = 2; i < argc; i++) {
+        const char *a = argv[i];
+        if (strcmp(a, "--summary") == 0) {
+            summary = 1;
+        } else if (strcmp(a, "--t-end") == 0 || strcmp(a, "--dt") == 0 || strcmp(a, "--output-dt") == 0 ||
+                   strcmp(a, "--out") == 0 || strcmp(a, "--events") == 0) {
+            double x;
+            if (i + 1 >= argc) {
+                fprintf(stderr, "ptdyn: %s needs a value\n", a);
+                return usage(NULL);
+            }
+            i++;
+            if (strcmp(a, "--out") == 0) {
+                out_path = argv[i];
+            } else if (strcmp(a, "--events") == 0) {
+                ev_path = argv[i];
+            } else if (arg_number(argv[i], &x) != 0 || (strcmp(a, "--t-end") != 0 && !(x > 0.0))) {
+                fprintf(stderr, "ptdyn: %s: bad value '%.100s'\n", a, argv[i]);
+                return usage(NULL);
+            } else if (strcmp(a, "--t-end") == 0) {
+                t_end = x;
+                have_t = 1;
+            } else if (strcmp(a, "--dt") == 0) {
+                dt = x;
+                have_dt = 1;
+            } else {
+                out_dt = x;
+                have_odt = 1;
+            }
+        } else if (a[0] == '-' && a[1] != '\0') {
+            fprintf(stderr, "ptdyn: unknown option '%.100s'\n", a);
+            return usage(NULL);
+        } else if (path == NULL) {
+            path = a;
+        } else {
+            return usage("only one model file");
+        }
+    }
+    if (path == NULL || !have_t || !have_dt) {
+        return usage("simulate needs MODEL.ptd, --t-end and --dt");
+    }
+    if (!have_odt) {
+        out_dt = dt;
+    }
+
+    def = ptd_default_model_def();
+    def.max_step = dt;
+    memset(&extra, 0, sizeof extra);
+    extra.keep = PTD_KEEP_MAX_STEP;
+    memset(&r, 0, sizeof r);
+    if (load(path, &def, &extra, &r.m) < 0) {
+        return 1;
+    }
+    st = ptd_model_finalize(r.m);
+    if (st < 0) {
+        fail_core(r.m, st, path);
+        ptd_model_destroy(r.m);
+        return 1;
+    }
+    r.nb = ptd_model_body_count(r.m);
+    r.ne = ptd_model_element_count(r.m);
+    r.want_summary = summary && r.nb > 0;
+    r.out_body = r.nb;
+    spec = ptd_load_host_option(&extra, "output_body");
+    if (spec != NULL) {
+        ptd_model_find_body(r.m, spec, &r.out_body);
+    }
+    spec = ptd_load_host_option(&extra, "output_torque");
+    if (spec != NULL) {
+        /* element names joined by '+', already validated by the loader */
+        char name[PTD_HOST_VALUE_MAX];
+        const char *s = spec;
+        while (*s && r.n_out_terms < MAX_OUT_TERMS) {
+            size_t n = strcspn(s, "+");
+            ptd_id id = 0;
+            memcpy(name, s, n);
+            name[n] = '\0';
+            if (ptd_model_find_element(r.m, name, &id) == PTD_OK && id > 0) {
+                r.out_terms[r.n_out_terms++] = id;
+            }
+            s += n;
+            if (*s == '+') {
+                s++;
+            }
+        }
+    }
+    r.phi = (double *)malloc((size_t)(r.nb + 1) * sizeof(double));
+    r.w = (double *)malloc((size_t)(r.nb + 1) * sizeof(double));
+    r.a = (double *)malloc((size_t)(r.nb + 1) * sizeof(double));
+    if (r.phi == NULL || r.w == NULL || r.a == NULL) {
+        fprintf(stderr, "ptdyn: out of memory\n");
+        rc = 1;
+        goto done;
+    }
+    if (out_path != NULL) {
+        r.out = strcmp(out_path, "-") == 0 ? stdout : fopen(out_path, "w");
+        if (r.out == NULL) {
+            fprintf(stderr, "ptdyn: cannot write '%.200s'\n", out_path);
+            rc = 1;
+            goto done;
+        }
+        setvbuf(r.out, outbuf, _IOFBF, sizeof outbuf);
+        write_header(&r);
+    }
+    ptd_model_get_time(r.m, &t0);
+    st = write_row(&r);
+    /* outputs at t0 + j*D (not accumulated), the last one exactly at t_end */
+    for (j = 1; st >= 0 && t_end > t0; j++) {
+        double t = t0 + (double)j * out_dt;
+        int last = t >= t_end - 1e-9 * out_dt;
+        if (last) {
+            t = t_end;
+        }
+        st = ptd_model_advance(r.m, t);
+        if (st < 0) {
+            char where[64];
+            double tn = 0.0;
+            ptd_model_get_time(r.m, &tn);
+            sprintf(where, "simulation stopped at t = %.9g s", tn);
+            fail_core(r.m, st, where);
+            rc = 1;
+            break;
+        }
+        st = write_row(&r);
+        if (last) {
+            break;
+        }
+    }
+    if (st < 0 && rc == 0) {
+        fail_core(r.m, st, "output");
+        rc = 1;
+    }
+    if (r.out != NULL && r.out != stdout) {
+        if (fclose(r.out) != 0) {
+            fprintf(stderr, "ptdyn: error writing '%.200s'\n", out_path);
+            rc = 1;
+        }
+    } else if (r.out == stdout) {
+        fflush(stdout);
+    }
+    r.out = NULL;
+    if (ev_path != NULL) {
+        FILE *f = strcmp(ev_path, "-") == 0 ? stdout : fopen(ev_path, "w");
+        if (f == NULL) {
+            fprintf(stderr, "ptdyn: cannot write '%.200s'\n", ev_path);
+            rc = 1;
+        } else {
+            write_events(r.m, f);
+            if (f != stdout && fclose(f) != 0) {
+                fprintf(stderr, "ptdyn: error writing '%.200s'\n", ev_path);
+                rc = 1;
+            }
+        }
+    }
+    if (summary && rc == 0) {
+        if (r.nb == 0) {
+            printf("shift summary: model has no bodies\n");
+        } else {
+            print_summary(&r, ptd_load_host_option(&extra, "output_torque"));
+        }
+    }
+    fflush(stdout);
+done:
+    free(r.phi);
+    free(r.w);
+    free(r.a);
+    free(r.s_t);
+    free(r.s_a);
+    free(r.s_tq);
+    ptd_model_destroy(r.m);
+    return rc;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        return usage(NULL);
+    }
+    if (strcmp(argv[1], "simulate") == 0) {
+        return cmd_simulate(argc, argv);
+    }
+    if (strcmp(argv[1], "check") == 0) {
+        return cmd_check(argc, argv);
+    }
+    if (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0 || strcmp(argv[1], "help") == 0) {
+        print_usage(stdout);
+        return 0;
+    }
+    fprintf(stderr, "ptdyn: unknown command '%.100s'\n", argv[1]);
+    return usage(NULL);
+}
