@@ -440,7 +440,7 @@ def simulate_solve_ivp(t_end=2.5, output_dt=1e-3, rtol=1e-10, atol=1e-10):
     res_t, res_w = [], {b: [] for b in BODIES}
 
     def rec(tt, yy, p):
-        w_e, w_w, u, _ = _split(list(yy), p)
+        w_e, w_w, u, _ = _split(yy, p)
         w = p.body_speeds(w_e, u, w_w)
         res_t.append(tt)
         for i, b in enumerate(BODIES):
@@ -452,7 +452,7 @@ def simulate_solve_ivp(t_end=2.5, output_dt=1e-3, rtol=1e-10, atol=1e-10):
 
         def mk(name, p):
             def ev(tt, yy):
-                for nm, val, _ in _guards(tt, list(yy), p):
+                for nm, val, _ in _guards(float(tt), [float(v) for v in yy], p):
                     if nm == name:
                         return val
                 return 1.0
@@ -463,14 +463,14 @@ def simulate_solve_ivp(t_end=2.5, output_dt=1e-3, rtol=1e-10, atol=1e-10):
         evs = [mk("owc", ph)] + ([mk("b2", ph)] if ph.b2 != 2 else [])
         t_eval = [tt for tt in out_times[j:] if t - 1e-12 <= tt <= seg_end + 1e-12]
         t_eval = [min(max(tt, t), seg_end) for tt in t_eval]
-        sol = solve_ivp(lambda tt, yy, p=ph: _deriv(tt, list(yy), p), (t, seg_end), y,
+        sol = solve_ivp(lambda tt, yy, p=ph: _deriv(float(tt), yy.tolist(), p), (t, seg_end), y,
                         method="DOP853", rtol=rtol, atol=atol, events=evs,
                         t_eval=t_eval, dense_output=True)
         if sol.status < 0:
             raise RuntimeError(sol.message)
         for k in range(len(sol.t)):
             if j < len(out_times) and abs(sol.t[k] - out_times[j]) <= 1e-9:
-                rec(out_times[j], sol.y[:, k], ph)
+                rec(out_times[j], sol.y[:, k].tolist(), ph)
                 j += 1
         if sol.status == 1:                               # a terminal event
             fired, te = [], None
@@ -480,12 +480,12 @@ def simulate_solve_ivp(t_end=2.5, output_dt=1e-3, rtol=1e-10, atol=1e-10):
                         te, fired = tev[0], [name]
                     elif abs(tev[0] - te) <= 1e-15:
                         fired.append(name)
-            y_ev = list(sol.sol(te))
-            y, ph = _switch(te, y_ev, ph, fired, events)
+            te = float(te)
+            y, ph = _switch(te, sol.sol(te).tolist(), ph, fired, events)
             t = te
         else:
-            t, y = seg_end, list(sol.y[:, -1]) if len(sol.t) and sol.t[-1] == seg_end \
-                else list(sol.sol(seg_end))
+            t, y = seg_end, sol.y[:, -1].tolist() if len(sol.t) and sol.t[-1] == seg_end \
+                else sol.sol(seg_end).tolist()
             if ph.b2 == 2 and t >= T_B2_ENGAGE - 1e-12:
                 w_s2 = ph.body_speeds(y[0], y[2:2 + ph.nu], y[1])[IDX["s2"]]
                 new = Phase(ph.owc, -1 if w_s2 < 0.0 else 1)

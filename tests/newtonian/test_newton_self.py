@@ -67,9 +67,12 @@ def test_rk4_order_4_on_smooth_interval():
 
 def test_rk4_converges_at_t04():
     # Up to 0.4 s (still before any event) the piecewise-linear tables put kinks into
-    # the right-hand side; each kink crossing costs RK4 an O(h^3) error, so the observed
-    # ratio per halving is ~8 at these step sizes instead of 16.  Check that it converges
-    # at least at order 3 and that h = 1e-4 is converged far below 1e-9.
+    # the right-hand side (SR = 0.9 at 0.012 s, 3000 rpm at 0.113 s).  The step that
+    # straddles a kink integrates a kinked acceleration, an O(h^2) local error whose
+    # constant depends on where in the step the kink falls, so the ratio per halving is
+    # erratic (~8 here) instead of 16.  Check convergence and that h = 1e-4 is converged
+    # far below 1e-9 relative.  (The SR = 0.95 kink at 0.505 s is worse: ~6e-7 rad/s at
+    # h = 1e-4.  That is why ptdyn and this model must take identical steps.)
     hs = (0.005, 0.0025, 0.00125)
     w = [_speeds_at_end(0.4, h) for h in hs]
     e1 = max(abs(a - b) for a, b in zip(w[0], w[1]))
@@ -164,3 +167,18 @@ def test_free_body_planet_torques(run, modes, t):
     assert abs(r_res) < 1e-9 and abs(c_res) < 1e-9, (r_res, c_res)
     # UD: free body of turbine + input
     assert f["t_ud"] == pytest.approx(tt - (m.J["turbine"] + m.J["input"]) * a["input"])
+
+
+def test_solve_ivp_variant_agrees():
+    pytest.importorskip("scipy")
+    r = m.simulate_full()
+    t, w, ev = m.simulate_solve_ivp(rtol=1e-12, atol=1e-12)
+    assert [e[1:] for e in ev] == [e[1:] for e in r["events"]]
+    for a, b in zip(ev, r["events"]):
+        assert abs(a[0] - b[0]) < 2e-9          # RK4 h = 1e-4 event error is ~4e-10
+    assert len(t) == len(r["t"])
+    for j in range(len(t)):
+        sc = max(1.0, max(abs(r["w"][x][j]) for x in m.BODIES))
+        for x in m.BODIES:
+            # RK4 truncation at the table kinks dominates (~2e-9 relative)
+            assert abs(w[x][j] - r["w"][x][j]) <= 1e-8 * sc
