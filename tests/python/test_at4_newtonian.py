@@ -22,8 +22,17 @@ SPEED_TOL = 1e-9        # relative to max(1, largest body speed at that time)
 TIME_TOL = 1e-9         # s, event times and row matching
 
 
+# Mode codes as numbers; the names are accepted too in case the CSV spells them out.
+_MODE_NAMES = {"slip-": -1, "slip_backward": -1, "backward": -1, "stuck": 0, "locked": 0,
+               "slip+": 1, "slip_forward": 1, "forward": 1, "open": 2, "free": 2}
+
+
 def _mode(x):
-    return int(float(x))
+    x = x.strip()
+    try:
+        return int(float(x))
+    except ValueError:
+        return _MODE_NAMES[x.lower()]
 
 
 @pytest.fixture(scope="module")
