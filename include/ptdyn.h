@@ -55,11 +55,10 @@ typedef enum ptd_mode {
     PTD_MODE_SLIP_POSITIVE = 1,  /* slipping, w_a - w_b > 0 */
     PTD_MODE_OPEN = 2,           /* clutch without normal force / one-way clutch free (overrunning) */
     PTD_MODE_NONE = 3,           /* element without modes (gear, spring, ...) */
-    PTD_MODE_AUTO = 4            /* initial mode only: derived from the initial speeds and loads */
+    PTD_MODE_AUTO = 4,           /* initial mode only: derived from the initial speeds and loads */
+    PTD_MODE_LOCKED = 0,         /* one-way clutch alias of STUCK */
+    PTD_MODE_FREE = 2            /* one-way clutch alias of OPEN */
 } ptd_mode;
-
-/** Aliases for one-way clutches. */
-enum { PTD_MODE_LOCKED = 0, PTD_MODE_FREE = 2 };
 
 /** Element kinds. */
 typedef enum ptd_element_kind {
@@ -429,7 +428,7 @@ const char *ptd_body_name(const ptd_model *model, ptd_id body);
 /** Name of an element (owned by the model), or NULL for a bad id. */
 const char *ptd_element_name(const ptd_model *model, ptd_id element);
 /** Kind of an element, or 0 for a bad id. */
-int ptd_element_kind(const ptd_model *model, ptd_id element);
+int ptd_element_get_kind(const ptd_model *model, ptd_id element);
 /** Whether an element has modes (clutch, brake, one-way clutch). */
 int ptd_element_has_mode(const ptd_model *model, ptd_id element);
 /** Body id by name. */

@@ -1,0 +1,76 @@
+/* Generalized forces Q(t, q, w): every torque known from the state (DESIGN.md section 1). */
+#include <math.h>
+#include "internal.h"
+
+static double at(const double *v, int b)
+{
+    return b < 0 ? 0.0 : v[b];
+}
+
+static void apply_pair(double *Q, int a, int b, double tau)
+{
+    /* tau is transmitted from a to b */
+    if (a >= 0) Q[a] -= tau;
+    if (b >= 0) Q[b] += tau;
+}
+
+/* Fill Q (n bodies) and the dissipated powers; store != 0 keeps each element's torque for output. */
+void ptd__forces(ptd_model *m, double t, const double *q, const double *w, double *Q, double *power, int store)
+{
+    int i;
+    for (i = 0; i < m->n_bodies; ++i) Q[i] = 0.0;
+    for (i = 0; i < m->n_elements; ++i) {
+        ptd__element *el = &m->elements[i];
+        double tau = 0.0, slip;
+        switch (el->kind) {
+        case PTD_SPRING:
+            tau = el->p0 * (at(q, el->a) - at(q, el->b) - el->p1);
+            apply_pair(Q, el->a, el->b, tau);
+            break;
+        case PTD_DAMPER:
+            slip = at(w, el->a) - at(w, el->b);
+            tau = el->p0 * slip;
+            apply_pair(Q, el->a, el->b, tau);
+            power[el->energy] = tau * slip;
+            break;
+        case PTD_CLUTCH:
+        case PTD_BRAKE:
+            /* Direction from the mode, never sign(slip): the relative speed may then cross zero
+             * inside a step and the lock-up is found as an event (DESIGN.md section 3). */
+            slip = at(w, el->a) - at(w, el->b);
+            if (el->mode == PTD_MODE_SLIP_POSITIVE || el->mode == PTD_MODE_SLIP_NEGATIVE) {
+                tau = (double)el->mode * ptd__clutch_kinetic(m, el, t, slip);
+                apply_pair(Q, el->a, el->b, tau);
+                power[el->energy] = tau * slip;
+            } else {
+                power[el->energy] = 0.0;
+            }
+            break;
+        case PTD_TORQUE_SOURCE:
+            tau = ptd__signal_eval(m, &el->u.source, t);
+            Q[el->a] += tau;
+            break;
+        case PTD_ENGINE:
+            tau = ptd__engine_torque(&el->u.engine, w[el->a], ptd__signal_eval(m, &el->u.engine.throttle, t));
+            Q[el->a] += tau;
+            break;
+        case PTD_TORQUE_CONVERTER: {
+            double tp, tt;
+            ptd__converter_torques(&el->u.converter, w[el->a], w[el->b], &tp, &tt);
+            Q[el->a] -= tp;
+            Q[el->b] += tt;
+            power[el->energy] = tp * w[el->a] - tt * w[el->b];
+            tau = tp;
+            if (store) el->p1 = tt;
+            break;
+        }
+        case PTD_VEHICLE:
+            tau = ptd__vehicle_road_torque(&el->u.vehicle, w[el->a], ptd__signal_eval(m, &el->u.vehicle.grade, t));
+            Q[el->a] -= tau;
+            break;
+        default:
+            break;
+        }
+        if (store) el->tau = tau;
+    }
+}

@@ -1,0 +1,741 @@
+/* Model lifecycle, bodies, errors, lookups and outputs. */
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <float.h>
+#include <math.h>
+#include "internal.h"
+
+/* ------------------------------------------------------------------ status strings */
+
+const char *ptd_status_string(ptd_status s)
+{
+    switch (s) {
+    case PTD_OK: return "PTD_OK: ok";
+    case PTD_WARN_EVENT_LOG_WRAPPED: return "PTD_WARN_EVENT_LOG_WRAPPED: older events were overwritten";
+    case PTD_ERR_NOMEM: return "PTD_ERR_NOMEM: out of memory";
+    case PTD_ERR_ARGUMENT: return "PTD_ERR_ARGUMENT: invalid argument";
+    case PTD_ERR_VALUE: return "PTD_ERR_VALUE: invalid parameter value";
+    case PTD_ERR_ID: return "PTD_ERR_ID: unknown id";
+    case PTD_ERR_PHASE: return "PTD_ERR_PHASE: call not allowed in this phase";
+    case PTD_ERR_TOPOLOGY: return "PTD_ERR_TOPOLOGY: impossible connection";
+    case PTD_ERR_SINGULAR: return "PTD_ERR_SINGULAR: singular system matrix";
+    case PTD_ERR_MODES: return "PTD_ERR_MODES: no consistent set of clutch modes";
+    case PTD_ERR_EVENTS: return "PTD_ERR_EVENTS: too many events in one step";
+    case PTD_ERR_NONFINITE: return "PTD_ERR_NONFINITE: state became non-finite";
+    case PTD_ERR_SOLVER: return "PTD_ERR_SOLVER: sparse solver failure";
+    case PTD_ERR_PARSE: return "PTD_ERR_PARSE: malformed model file";
+    case PTD_ERR_IO: return "PTD_ERR_IO: file error";
+    case PTD_ERR_NAME: return "PTD_ERR_NAME: duplicate or unknown name";
+    default: return "unknown status";
+    }
+}
+
+const char *ptd_mode_string(ptd_mode mode)
+{
+    switch (mode) {
+    case PTD_MODE_SLIP_NEGATIVE: return "slip-";
+    case PTD_MODE_STUCK: return "stuck";
+    case PTD_MODE_SLIP_POSITIVE: return "slip+";
+    case PTD_MODE_OPEN: return "open";
+    case PTD_MODE_NONE: return "none";
+    case PTD_MODE_AUTO: return "auto";
+    default: return "invalid";
+    }
+}
+
+const char *ptd_element_kind_string(ptd_element_kind kind)
+{
+    switch (kind) {
+    case PTD_JOINT: return "joint";
+    case PTD_SPRING: return "spring";
+    case PTD_DAMPER: return "damper";
+    case PTD_GEAR: return "gear";
+    case PTD_PLANETARY: return "planetary";
+    case PTD_CLUTCH: return "clutch";
+    case PTD_BRAKE: return "brake";
+    case PTD_ONE_WAY_CLUTCH: return "one_way_clutch";
+    case PTD_TORQUE_SOURCE: return "torque_source";
+    case PTD_ENGINE: return "engine";
+    case PTD_TORQUE_CONVERTER: return "torque_converter";
+    case PTD_VEHICLE: return "vehicle";
+    default: return "unknown";
+    }
+}
+
+/* ------------------------------------------------------------------ helpers */
+
+/* A bounded formatter: C89 has no vsnprintf, so %s arguments are clipped before formatting. */
+ptd_status ptd__fail(ptd_model *m, ptd_status code, const char *fmt, ...)
+{
+    va_list ap;
+    char buf[PTD_MSG_SIZE * 2];
+    const char *f;
+    size_t len = 0;
+    if (!m) return code;
+    va_start(ap, fmt);
+    for (f = fmt; *f && len < sizeof(buf) - 80; ++f) {
+        if (*f != '%') { buf[len++] = *f; continue; }
+        ++f;
+        if (*f == 's') {
+            const char *s = va_arg(ap, const char *);
+            size_t k;
+            if (!s) s = "(null)";
+            for (k = 0; s[k] && k < 120 && len < sizeof(buf) - 80; ++k) buf[len++] = s[k];
+        } else if (*f == 'd') {
+            len += sprintf(buf + len, "%d", va_arg(ap, int));
+        } else if (*f == 'l' && f[1] == 'd') {
+            ++f;
+            len += sprintf(buf + len, "%ld", va_arg(ap, long));
+        } else if (*f == 'g') {
+            len += sprintf(buf + len, "%.10g", va_arg(ap, double));
+        } else if (*f == '%') {
+            buf[len++] = '%';
+        } else if (*f == '\0') {
+            break;
+        }
+    }
+    va_end(ap);
+    buf[len] = '\0';
+    if (len >= PTD_MSG_SIZE) len = PTD_MSG_SIZE - 1;
+    memcpy(m->message, buf, len);
+    m->message[len] = '\0';
+    return code;
+}
+
+void *ptd__alloc(ptd_model *m, size_t bytes)
+{
+    void *p;
+    if (bytes == 0) bytes = 1;
+    p = calloc(1, bytes);
+    if (p) m->n_alloc++;
+    return p;
+}
+
+void ptd__free(ptd_model *m, void *p)
+{
+    (void)m;
+    free(p);
+}
+
+int ptd__finite(double x)
+{
+    return x == x && x <= DBL_MAX && x >= -DBL_MAX;
+}
+
+static char *dup_name(ptd_model *m, const char *name, const char *prefix, int id)
+{
+    char tmp[64];
+    size_t len;
+    char *out;
+    if (!name || !*name) {
+        sprintf(tmp, "%s%d", prefix, id);
+        name = tmp;
+    }
+    len = strlen(name);
+    out = (char *)ptd__alloc(m, len + 1);
+    if (out) memcpy(out, name, len + 1);
+    return out;
+}
+
+const char *ptd__body_label(const ptd_model *m, int body)
+{
+    if (body < 0) return "ground";
+    if (body >= m->n_bodies) return "?";
+    return m->bodies[body].name;
+}
+
+/* ------------------------------------------------------------------ lifecycle */
+
+ptd_model_def ptd_default_model_def(void)
+{
+    ptd_model_def d;
+    memset(&d, 0, sizeof d);
+    d.max_step = 1e-4;
+    d.event_tolerance = 1e-10;
+    d.max_events_per_step = 1000;
+    d.max_mode_iterations = 0;
+    d.cache_capacity = 32;
+    d.event_log_capacity = 4096;
+    d.start_time = 0.0;
+    return d;
+}
+
+ptd_status ptd_model_create(const ptd_model_def *def, ptd_model **out)
+{
+    ptd_model *m;
+    ptd_model_def d = def ? *def : ptd_default_model_def();
+    if (!out) return PTD_ERR_ARGUMENT;
+    *out = NULL;
+    if (!(d.max_step > 0.0) || !ptd__finite(d.max_step) || !(d.event_tolerance > 0.0) ||
+        !ptd__finite(d.event_tolerance) || d.max_events_per_step < 1 || d.cache_capacity < 1 ||
+        d.event_log_capacity < 1 || d.max_mode_iterations < 0 || !ptd__finite(d.start_time))
+        return PTD_ERR_VALUE;
+    m = (ptd_model *)calloc(1, sizeof *m);
+    if (!m) return PTD_ERR_NOMEM;
+    m->n_alloc = 1;
+    m->def = d;
+    m->t = d.start_time;
+    *out = m;
+    return PTD_OK;
+}
+
+static void free_element(ptd_model *m, ptd__element *el)
+{
+    ptd__free(m, el->name);
+    switch (el->kind) {
+    case PTD_CLUTCH:
+    case PTD_BRAKE:
+        ptd__table_free(m, &el->u.clutch.mu_table);
+        ptd__signal_free(m, &el->u.clutch.force);
+        break;
+    case PTD_ENGINE:
+        ptd__free(m, el->u.engine.speeds);
+        ptd__free(m, el->u.engine.throttles);
+        ptd__free(m, el->u.engine.torque);
+        ptd__signal_free(m, &el->u.engine.throttle);
+        break;
+    case PTD_TORQUE_CONVERTER:
+        ptd__table_free(m, &el->u.converter.inv_k2);
+        ptd__table_free(m, &el->u.converter.torque_ratio);
+        break;
+    case PTD_VEHICLE:
+        ptd__signal_free(m, &el->u.vehicle.grade);
+        break;
+    case PTD_TORQUE_SOURCE:
+        ptd__signal_free(m, &el->u.source);
+        break;
+    default:
+        break;
+    }
+}
+
+static void free_eval(ptd_model *m, ptd__eval *ev)
+{
+    ptd__free(m, ev->wdot);
+    ptd__free(m, ev->lambda);
+    ptd__free(m, ev->power);
+}
+
+void ptd_model_destroy(ptd_model *m)
+{
+    int i;
+    if (!m) return;
+    ptd__solver_destroy(m);
+    for (i = 0; i < m->n_bodies; ++i) ptd__free(m, m->bodies[i].name);
+    for (i = 0; i < m->n_elements; ++i) free_element(m, &m->elements[i]);
+    for (i = 0; i < m->n_inputs; ++i) ptd__free(m, m->inputs[i].name);
+    ptd__free(m, m->bodies);
+    ptd__free(m, m->elements);
+    ptd__free(m, m->inputs);
+    ptd__free(m, m->rows);
+    ptd__free(m, m->switch_element);
+    ptd__free(m, m->inertia);
+    ptd__free(m, m->knots);
+    ptd__free(m, m->mask);
+    ptd__free(m, m->q); ptd__free(m, m->w); ptd__free(m, m->e);
+    free_eval(m, &m->now);
+    ptd__free(m, m->q0); ptd__free(m, m->w0); ptd__free(m, m->e0);
+    ptd__free(m, m->qs); ptd__free(m, m->ws);
+    for (i = 0; i < 4; ++i) {
+        ptd__free(m, m->kq[i]); ptd__free(m, m->kw[i]);
+        free_eval(m, &m->stage[i]);
+    }
+    free_eval(m, &m->trial_end);
+    ptd__free(m, m->q1); ptd__free(m, m->w1); ptd__free(m, m->e1);
+    ptd__free(m, m->g_lo); ptd__free(m, m->g_hi); ptd__free(m, m->g_tmp);
+    ptd__free(m, m->rhs); ptd__free(m, m->Q);
+    ptd__free(m, m->mode_save);
+    ptd__free(m, m->forced);
+    ptd__free(m, m->log);
+    free(m);
+}
+
+const char *ptd_model_last_error(const ptd_model *m)
+{
+    if (!m) return "no model (NULL)";
+    return m->message;
+}
+
+/* ------------------------------------------------------------------ builder helpers */
+
+static ptd_status check_builder(ptd_model *m)
+{
+    if (!m) return PTD_ERR_ARGUMENT;
+    if (m->finalized)
+        return ptd__fail(m, PTD_ERR_PHASE, "the model is finalized: its structure can no longer change");
+    return PTD_OK;
+}
+
+static int grow(ptd_model *m, void **arr, int *cap, int need, size_t elem)
+{
+    void *p;
+    int ncap;
+    if (need <= *cap) return 1;
+    ncap = *cap ? *cap * 2 : 8;
+    while (ncap < need) ncap *= 2;
+    p = ptd__alloc(m, (size_t)ncap * elem);
+    if (!p) return 0;
+    if (*arr) {
+        memcpy(p, *arr, (size_t)(*cap) * elem);
+        ptd__free(m, *arr);
+    }
+    *arr = p;
+    *cap = ncap;
+    return 1;
+}
+
+static int body_name_taken(const ptd_model *m, const char *name)
+{
+    int i;
+    for (i = 0; i < m->n_bodies; ++i)
+        if (strcmp(m->bodies[i].name, name) == 0) return 1;
+    return 0;
+}
+
+static int element_name_taken(const ptd_model *m, const char *name)
+{
+    int i;
+    for (i = 0; i < m->n_elements; ++i)
+        if (strcmp(m->elements[i].name, name) == 0) return 1;
+    return 0;
+}
+
+ptd_body_def ptd_default_body_def(void)
+{
+    ptd_body_def d;
+    d.name = NULL;
+    d.inertia = 0.01;
+    d.angle = 0.0;
+    d.speed = 0.0;
+    return d;
+}
+
+ptd_status ptd_add_body(ptd_model *m, const ptd_body_def *def, ptd_id *out_id)
+{
+    ptd_status st = check_builder(m);
+    ptd__body *b;
+    const char *label;
+    if (st) return st;
+    if (!def || !out_id) return ptd__fail(m, PTD_ERR_ARGUMENT, "ptd_add_body: def and out_id must not be NULL");
+    *out_id = 0;
+    label = (def->name && *def->name) ? def->name : "(unnamed)";
+    if (def->name && (strcmp(def->name, "ground") == 0 || body_name_taken(m, def->name)))
+        return ptd__fail(m, PTD_ERR_NAME, "body '%s': the name is already used", def->name);
+    if (!ptd__finite(def->inertia) || def->inertia < 0.0)
+        return ptd__fail(m, PTD_ERR_VALUE, "body '%s': inertia = %g kg*m^2 must be finite and >= 0", label, def->inertia);
+    if (!ptd__finite(def->angle) || !ptd__finite(def->speed))
+        return ptd__fail(m, PTD_ERR_VALUE, "body '%s': initial angle %g rad and speed %g rad/s must be finite", label, def->angle, def->speed);
+    if (!grow(m, (void **)&m->bodies, &m->cap_bodies, m->n_bodies + 1, sizeof *m->bodies))
+        return ptd__fail(m, PTD_ERR_NOMEM, "out of memory adding body '%s'", label);
+    b = &m->bodies[m->n_bodies];
+    memset(b, 0, sizeof *b);
+    b->name = dup_name(m, def->name, "body", m->n_bodies + 1);
+    if (!b->name) return ptd__fail(m, PTD_ERR_NOMEM, "out of memory adding body '%s'", label);
+    if (!def->name && body_name_taken(m, b->name)) {
+        ptd__free(m, b->name);
+        return ptd__fail(m, PTD_ERR_NAME, "body: default name 'body%d' is already used", m->n_bodies + 1);
+    }
+    b->inertia = def->inertia;
+    b->angle0 = def->angle;
+    b->speed0 = def->speed;
+    m->n_bodies++;
+    *out_id = m->n_bodies;
+    return PTD_OK;
+}
+
+/* Start a new element: checks the phase and name, returns it zeroed with name set. */
+ptd_status ptd__new_element(ptd_model *m, ptd_element_kind kind, const char *name, ptd__element **out)
+{
+    ptd_status st = check_builder(m);
+    ptd__element *el;
+    if (st) return st;
+    *out = NULL;
+    if (name && element_name_taken(m, name))
+        return ptd__fail(m, PTD_ERR_NAME, "%s '%s': the name is already used", ptd_element_kind_string(kind), name);
+    if (!grow(m, (void **)&m->elements, &m->cap_elements, m->n_elements + 1, sizeof *m->elements))
+        return ptd__fail(m, PTD_ERR_NOMEM, "out of memory adding %s", ptd_element_kind_string(kind));
+    el = &m->elements[m->n_elements];
+    memset(el, 0, sizeof *el);
+    el->kind = kind;
+    el->name = dup_name(m, name, "element", m->n_elements + 1);
+    if (!el->name) return ptd__fail(m, PTD_ERR_NOMEM, "out of memory adding %s", ptd_element_kind_string(kind));
+    if (!name && element_name_taken(m, el->name)) {
+        ptd__free(m, el->name);
+        return ptd__fail(m, PTD_ERR_NAME, "%s: default name '%s' is already used", ptd_element_kind_string(kind), el->name);
+    }
+    el->a = el->b = el->c = el->d = -1;
+    el->sw = -1;
+    el->energy = -1;
+    el->row0 = -1;
+    el->mode = el->initial_mode = el->user_initial_mode = PTD_MODE_NONE;
+    *out = el;
+    return PTD_OK;
+}
+
+/* Commit the element started by ptd__new_element. */
+ptd_id ptd__commit_element(ptd_model *m)
+{
+    m->n_elements++;
+    return m->n_elements;
+}
+
+/* Abandon the element started by ptd__new_element (frees what it owns). */
+void ptd__abandon_element(ptd_model *m)
+{
+    free_element(m, &m->elements[m->n_elements]);
+    memset(&m->elements[m->n_elements], 0, sizeof m->elements[0]);
+}
+
+/* Resolve a body id (or ground when allowed) to a 0-based index (-1 = ground). */
+ptd_status ptd__body_ref(ptd_model *m, const char *kind, const char *name, const char *role, ptd_id id, int allow_ground, int *out)
+{
+    if (id == PTD_GROUND) {
+        if (allow_ground) { *out = -1; return PTD_OK; }
+        return ptd__fail(m, PTD_ERR_TOPOLOGY, "%s '%s': %s cannot be the ground", kind, name, role);
+    }
+    if (id < 1 || id > m->n_bodies)
+        return ptd__fail(m, PTD_ERR_ID, "%s '%s': %s = %d is not a body id (1..%d)", kind, name, role, (int)id, m->n_bodies);
+    *out = id - 1;
+    return PTD_OK;
+}
+
+ptd_status ptd_model_add_input(ptd_model *m, const char *name, double initial_value, ptd_id *out_id)
+{
+    ptd_status st = check_builder(m);
+    ptd__input *in;
+    int i;
+    if (st) return st;
+    if (!name || !*name || !out_id) return ptd__fail(m, PTD_ERR_ARGUMENT, "ptd_model_add_input: name and out_id are required");
+    for (i = 0; i < m->n_inputs; ++i)
+        if (strcmp(m->inputs[i].name, name) == 0)
+            return ptd__fail(m, PTD_ERR_NAME, "input '%s': the name is already used", name);
+    if (!ptd__finite(initial_value))
+        return ptd__fail(m, PTD_ERR_VALUE, "input '%s': initial value %g must be finite", name, initial_value);
+    if (!grow(m, (void **)&m->inputs, &m->cap_inputs, m->n_inputs + 1, sizeof *m->inputs))
+        return ptd__fail(m, PTD_ERR_NOMEM, "out of memory adding input '%s'", name);
+    in = &m->inputs[m->n_inputs];
+    in->name = dup_name(m, name, "input", m->n_inputs + 1);
+    if (!in->name) return ptd__fail(m, PTD_ERR_NOMEM, "out of memory adding input '%s'", name);
+    in->value = in->initial = initial_value;
+    m->n_inputs++;
+    *out_id = m->n_inputs;
+    return PTD_OK;
+}
+
+ptd_status ptd_model_set_input(ptd_model *m, ptd_id input, double value)
+{
+    if (!m) return PTD_ERR_ARGUMENT;
+    if (input < 1 || input > m->n_inputs)
+        return ptd__fail(m, PTD_ERR_ID, "ptd_model_set_input: %d is not an input id (1..%d)", (int)input, m->n_inputs);
+    if (!ptd__finite(value))
+        return ptd__fail(m, PTD_ERR_VALUE, "input '%s': value %g must be finite", m->inputs[input - 1].name, value);
+    m->inputs[input - 1].value = value;
+    return PTD_OK;
+}
+
+ptd_status ptd_body_set_initial(ptd_model *m, ptd_id body, double angle, double speed)
+{
+    if (!m) return PTD_ERR_ARGUMENT;
+    if (body < 1 || body > m->n_bodies)
+        return ptd__fail(m, PTD_ERR_ID, "ptd_body_set_initial: %d is not a body id", (int)body);
+    if (!ptd__finite(angle) || !ptd__finite(speed))
+        return ptd__fail(m, PTD_ERR_VALUE, "body '%s': initial angle %g and speed %g must be finite", m->bodies[body - 1].name, angle, speed);
+    m->bodies[body - 1].angle0 = angle;
+    m->bodies[body - 1].speed0 = speed;
+    return PTD_OK;
+}
+
+/* ------------------------------------------------------------------ outputs */
+
+static ptd_status check_run(const ptd_model *m)
+{
+    if (!m) return PTD_ERR_ARGUMENT;
+    if (!m->finalized) return ptd__fail((ptd_model *)m, PTD_ERR_PHASE, "the model is not finalized: call ptd_model_finalize first");
+    return PTD_OK;
+}
+
+ptd_status ptd_model_get_time(const ptd_model *m, double *out)
+{
+    if (!m || !out) return PTD_ERR_ARGUMENT;
+    *out = m->t;
+    return PTD_OK;
+}
+
+ptd_status ptd_model_get_dof(const ptd_model *m, int *out)
+{
+    ptd_status st = check_run(m);
+    if (st) return st;
+    if (!out) return PTD_ERR_ARGUMENT;
+    *out = m->n_bodies - ptd__solver_active_rows((ptd_model *)m);
+    return PTD_OK;
+}
+
+ptd_status ptd_model_get_info(const ptd_model *m, ptd_model_info *out)
+{
+    int k;
+    if (!m || !out) return PTD_ERR_ARGUMENT;
+    memset(out, 0, sizeof *out);
+    out->n_bodies = m->n_bodies;
+    out->n_elements = m->n_elements;
+    out->time = m->t;
+    out->n_alloc = m->n_alloc;
+    if (!m->finalized) return PTD_OK;
+    out->n_fixed_rows = m->n_fixed;
+    out->n_switchable = m->n_switch;
+    out->n_active_rows = ptd__solver_active_rows((ptd_model *)m);
+    out->dof = m->n_bodies - out->n_active_rows;
+    for (k = 0; k < m->n_switch; ++k)
+        if (m->elements[m->switch_element[k]].redundant) out->n_redundant++;
+    out->active_mask = m->mask_words > 0 ? m->mask[0] : 0;
+    out->n_steps = m->n_steps;
+    out->n_events = m->n_events;
+    ptd__solver_counters(m, &out->n_analyze, &out->n_factor, &out->n_solve, &out->n_cache_hits);
+    return PTD_OK;
+}
+
+ptd_status ptd_body_get_state(const ptd_model *m, ptd_id body, ptd_body_state *out)
+{
+    ptd_status st = check_run(m);
+    if (st) return st;
+    if (!out) return PTD_ERR_ARGUMENT;
+    if (body < 1 || body > m->n_bodies)
+        return ptd__fail((ptd_model *)m, PTD_ERR_ID, "ptd_body_get_state: %d is not a body id (1..%d)", (int)body, m->n_bodies);
+    out->angle = m->q[body - 1];
+    out->speed = m->w[body - 1];
+    out->acceleration = m->now.wdot[body - 1];
+    return PTD_OK;
+}
+
+static double body_speed(const ptd_model *m, int b)
+{
+    return b < 0 ? 0.0 : m->w[b];
+}
+
+/* Torque an element applies on body index b (0-based, -1 = ground) in the current state. */
+static double torque_on(const ptd_model *m, const ptd__element *el, int b)
+{
+    double t = 0.0;
+    int r, k;
+    if (el->n_rows > 0 || el->sw >= 0) {
+        int r0 = el->sw >= 0 ? m->n_fixed + el->sw : el->row0;
+        int nr = el->sw >= 0 ? 1 : el->n_rows;
+        for (r = r0; r < r0 + nr; ++r)
+            for (k = 0; k < m->rows[r].n; ++k)
+                if (m->rows[r].body[k] == b) t -= m->rows[r].coef[k] * m->now.lambda[r];
+    }
+    if (el->sw >= 0 && (el->kind == PTD_CLUTCH || el->kind == PTD_BRAKE) &&
+        (el->mode == PTD_MODE_SLIP_POSITIVE || el->mode == PTD_MODE_SLIP_NEGATIVE)) {
+        if (b == el->a) t -= el->tau;
+        if (b == el->b) t += el->tau;
+        return t;
+    }
+    switch (el->kind) {
+    case PTD_SPRING:
+    case PTD_DAMPER:
+        if (b == el->a) t -= el->tau;
+        if (b == el->b) t += el->tau;
+        break;
+    case PTD_TORQUE_SOURCE:
+    case PTD_ENGINE:
+        if (b == el->a) t += el->tau;
+        break;
+    case PTD_VEHICLE:
+        if (b == el->a) t -= el->tau;
+        break;
+    case PTD_TORQUE_CONVERTER:
+        if (b == el->a) t -= el->tau;
+        if (b == el->b) t += el->p1; /* turbine torque kept in p1 by the force routine */
+        break;
+    default:
+        break;
+    }
+    return t;
+}
+
+ptd_status ptd_element_torque_on(const ptd_model *m, ptd_id element, ptd_id body, double *out)
+{
+    ptd_status st = check_run(m);
+    int b;
+    if (st) return st;
+    if (!out) return PTD_ERR_ARGUMENT;
+    if (element < 1 || element > m->n_elements)
+        return ptd__fail((ptd_model *)m, PTD_ERR_ID, "ptd_element_torque_on: %d is not an element id", (int)element);
+    if (body != PTD_GROUND && (body < 1 || body > m->n_bodies))
+        return ptd__fail((ptd_model *)m, PTD_ERR_ID, "ptd_element_torque_on: %d is not a body id", (int)body);
+    b = body == PTD_GROUND ? -1 : body - 1;
+    *out = torque_on(m, &m->elements[element - 1], b);
+    return PTD_OK;
+}
+
+ptd_status ptd_element_get_state(const ptd_model *m, ptd_id element, ptd_element_state *out)
+{
+    ptd_status st = check_run(m);
+    const ptd__element *el;
+    if (st) return st;
+    if (!out) return PTD_ERR_ARGUMENT;
+    if (element < 1 || element > m->n_elements)
+        return ptd__fail((ptd_model *)m, PTD_ERR_ID, "ptd_element_get_state: %d is not an element id (1..%d)", (int)element, m->n_elements);
+    el = &m->elements[element - 1];
+    memset(out, 0, sizeof *out);
+    out->mode = el->sw >= 0 ? el->mode : PTD_MODE_NONE;
+    out->energy = el->energy >= 0 ? m->e[el->energy] : 0.0;
+    switch (el->kind) {
+    case PTD_JOINT:
+    case PTD_GEAR:
+    case PTD_PLANETARY:
+        out->torque = m->now.lambda[el->row0];
+        if (el->kind == PTD_PLANETARY && el->n_rows == 2)
+            out->torque = m->now.lambda[el->row0] * el->p1; /* p1 = Z_sun: lambda is a tooth force per tooth */
+        if (el->kind == PTD_JOINT) out->slip = body_speed(m, el->a) - body_speed(m, el->b);
+        break;
+    case PTD_CLUTCH:
+    case PTD_BRAKE:
+        out->slip = body_speed(m, el->a) - body_speed(m, el->b);
+        out->capacity = ptd__clutch_capacity((ptd_model *)m, (ptd__element *)el, m->t);
+        if (el->mode == PTD_MODE_STUCK) out->torque = m->now.lambda[m->n_fixed + el->sw];
+        else out->torque = el->tau;
+        break;
+    case PTD_ONE_WAY_CLUTCH:
+        out->slip = body_speed(m, el->a) - body_speed(m, el->b);
+        out->torque = el->mode == PTD_MODE_STUCK ? m->now.lambda[m->n_fixed + el->sw] : 0.0;
+        break;
+    case PTD_SPRING:
+    case PTD_DAMPER:
+        out->slip = body_speed(m, el->a) - body_speed(m, el->b);
+        out->torque = el->tau;
+        break;
+    default:
+        out->torque = el->tau;
+        break;
+    }
+    return PTD_OK;
+}
+
+static ptd_status copy_vec(const ptd_model *m, const double *src, double *out, int n)
+{
+    ptd_status st = check_run(m);
+    if (st) return st;
+    if (!out || n < m->n_bodies)
+        return ptd__fail((ptd_model *)m, PTD_ERR_ARGUMENT, "output array needs %d entries, got %d", m->n_bodies, n);
+    memcpy(out, src, (size_t)m->n_bodies * sizeof(double));
+    return PTD_OK;
+}
+
+ptd_status ptd_model_get_speeds(const ptd_model *m, double *out, int n) { return m ? copy_vec(m, m->w, out, n) : PTD_ERR_ARGUMENT; }
+ptd_status ptd_model_get_angles(const ptd_model *m, double *out, int n) { return m ? copy_vec(m, m->q, out, n) : PTD_ERR_ARGUMENT; }
+ptd_status ptd_model_get_accelerations(const ptd_model *m, double *out, int n) { return m ? copy_vec(m, m->now.wdot, out, n) : PTD_ERR_ARGUMENT; }
+
+ptd_status ptd_model_constraint_residual(const ptd_model *m, double *out)
+{
+    ptd_status st = check_run(m);
+    int r, k;
+    double worst = 0.0;
+    if (st) return st;
+    if (!out) return PTD_ERR_ARGUMENT;
+    for (r = 0; r < m->n_rows; ++r) {
+        double s = 0.0;
+        if (r >= m->n_fixed) {
+            const ptd__element *el = &m->elements[m->switch_element[r - m->n_fixed]];
+            if (!ptd__mode_is_active(el)) continue;
+        }
+        for (k = 0; k < m->rows[r].n; ++k) s += m->rows[r].coef[k] * m->w[m->rows[r].body[k]];
+        if (fabs(s) > worst) worst = fabs(s);
+    }
+    *out = worst;
+    return PTD_OK;
+}
+
+ptd_status ptd_model_event_count(const ptd_model *m, long *out)
+{
+    if (!m || !out) return PTD_ERR_ARGUMENT;
+    *out = m->n_events;
+    return PTD_OK;
+}
+
+ptd_status ptd_model_get_event(const ptd_model *m, long index, ptd_event *out)
+{
+    long cap;
+    if (!m || !out) return PTD_ERR_ARGUMENT;
+    cap = m->def.event_log_capacity;
+    if (index < 0 || index >= m->n_events)
+        return ptd__fail((ptd_model *)m, PTD_ERR_ID, "event %ld does not exist (%ld events)", index, m->n_events);
+    if (index < m->n_events - cap)
+        return ptd__fail((ptd_model *)m, PTD_ERR_ID, "event %ld was overwritten (the log keeps the last %ld)", index, cap);
+    *out = m->log[index % cap];
+    return PTD_OK;
+}
+
+void ptd__log_event(ptd_model *m, int element, ptd_mode from, ptd_mode to)
+{
+    long cap = m->def.event_log_capacity;
+    ptd_event *ev;
+    if (!m->log) return;
+    ev = &m->log[m->n_events % cap];
+    ev->time = m->t;
+    ev->element = element + 1;
+    ev->from = from;
+    ev->to = to;
+    m->n_events++;
+}
+
+/* ------------------------------------------------------------------ lookup */
+
+int ptd_model_body_count(const ptd_model *m) { return m ? m->n_bodies : 0; }
+int ptd_model_element_count(const ptd_model *m) { return m ? m->n_elements : 0; }
+
+const char *ptd_body_name(const ptd_model *m, ptd_id body)
+{
+    if (!m || body < 1 || body > m->n_bodies) return NULL;
+    return m->bodies[body - 1].name;
+}
+
+const char *ptd_element_name(const ptd_model *m, ptd_id element)
+{
+    if (!m || element < 1 || element > m->n_elements) return NULL;
+    return m->elements[element - 1].name;
+}
+
+int ptd_element_get_kind(const ptd_model *m, ptd_id element)
+{
+    if (!m || element < 1 || element > m->n_elements) return 0;
+    return (int)m->elements[element - 1].kind;
+}
+
+int ptd_element_has_mode(const ptd_model *m, ptd_id element)
+{
+    int k = ptd_element_get_kind(m, element);
+    return k == PTD_CLUTCH || k == PTD_BRAKE || k == PTD_ONE_WAY_CLUTCH;
+}
+
+ptd_status ptd_model_find_body(const ptd_model *m, const char *name, ptd_id *out)
+{
+    int i;
+    if (!m || !name || !out) return PTD_ERR_ARGUMENT;
+    if (strcmp(name, "ground") == 0) { *out = PTD_GROUND; return PTD_OK; }
+    for (i = 0; i < m->n_bodies; ++i)
+        if (strcmp(m->bodies[i].name, name) == 0) { *out = i + 1; return PTD_OK; }
+    *out = 0;
+    return ptd__fail((ptd_model *)m, PTD_ERR_NAME, "no body named '%s'", name);
+}
+
+ptd_status ptd_model_find_element(const ptd_model *m, const char *name, ptd_id *out)
+{
+    int i;
+    if (!m || !name || !out) return PTD_ERR_ARGUMENT;
+    for (i = 0; i < m->n_elements; ++i)
+        if (strcmp(m->elements[i].name, name) == 0) { *out = i + 1; return PTD_OK; }
+    *out = 0;
+    return ptd__fail((ptd_model *)m, PTD_ERR_NAME, "no element named '%s'", name);
+}
+
+ptd_status ptd_model_find_input(const ptd_model *m, const char *name, ptd_id *out)
+{
+    int i;
+    if (!m || !name || !out) return PTD_ERR_ARGUMENT;
+    for (i = 0; i < m->n_inputs; ++i)
+        if (strcmp(m->inputs[i].name, name) == 0) { *out = i + 1; return PTD_OK; }
+    *out = 0;
+    return ptd__fail((ptd_model *)m, PTD_ERR_NAME, "no input named '%s'", name);
+}

@@ -1,0 +1,300 @@
+/* Stick-slip mode logic: guards, the consistent-mode iteration after events, and the
+ * momentum-conserving projection at lock-up (DESIGN.md section 3).  This is the only place
+ * that changes the active set. */
+#include <math.h>
+#include <string.h>
+#include "internal.h"
+
+#define BITS_PER_WORD ((int)(8 * sizeof(unsigned long)))
+
+int ptd__mode_is_active(const ptd__element *el)
+{
+    return el->sw >= 0 && el->mode == PTD_MODE_STUCK;
+}
+
+void ptd__mask_from_modes(ptd_model *m)
+{
+    int k;
+    for (k = 0; k < m->mask_words; ++k) m->mask[k] = 0UL;
+    for (k = 0; k < m->n_switch; ++k)
+        if (m->elements[m->switch_element[k]].mode == PTD_MODE_STUCK)
+            m->mask[k / BITS_PER_WORD] |= 1UL << (k % BITS_PER_WORD);
+}
+
+static double rel_speed(const double *w, const ptd__element *el)
+{
+    return (el->a >= 0 ? w[el->a] : 0.0) - (el->b >= 0 ? w[el->b] : 0.0);
+}
+
+/* Tolerance on a transmitted torque [N*m]: far below any physical torque, far above round-off. */
+static double torque_tol(double capacity)
+{
+    return 1e-9 + 1e-11 * capacity;
+}
+
+/* Guards: two slots per switchable; an event is a slot going from >= 0 to < 0.
+ * slot 0: slip -> lock (dir * slip), stuck -> breakaway (capacity - |lambda|), locked one-way
+ *         clutch -> free (-free_dir * lambda), free -> locked (free_dir * slip), open -> engaged (-F);
+ * slot 1: slipping -> open (F). */
+void ptd__guards(ptd_model *m, double t, const double *w, const ptd__eval *ev, double *g)
+{
+    int k;
+    for (k = 0; k < m->n_switch; ++k) {
+        ptd__element *el = &m->elements[m->switch_element[k]];
+        double slip = rel_speed(w, el);
+        double lam = ev->lambda[m->n_fixed + k];
+        g[2 * k + 1] = 1.0;
+        if (el->kind == PTD_ONE_WAY_CLUTCH) {
+            if (el->mode == PTD_MODE_STUCK) g[2 * k] = -(double)el->free_direction * lam + torque_tol(0.0);
+            else g[2 * k] = (double)el->free_direction * slip;
+            continue;
+        }
+        switch (el->mode) {
+        case PTD_MODE_STUCK: {
+            double cap = ptd__clutch_capacity(m, el, t);
+            g[2 * k] = cap - fabs(lam) + torque_tol(cap);
+            break;
+        }
+        case PTD_MODE_SLIP_POSITIVE:
+        case PTD_MODE_SLIP_NEGATIVE:
+            g[2 * k] = (double)el->mode * slip;
+            g[2 * k + 1] = ptd__signal_eval(m, &el->u.clutch.force, t);
+            break;
+        default: /* open */
+            g[2 * k] = -ptd__signal_eval(m, &el->u.clutch.force, t);
+            break;
+        }
+    }
+}
+
+static unsigned long mode_hash(const ptd_model *m)
+{
+    unsigned long h = 2166136261UL;
+    int k;
+    for (k = 0; k < m->n_switch; ++k) {
+        h ^= (unsigned long)(m->elements[m->switch_element[k]].mode + 2);
+        h *= 16777619UL;
+        h &= 0xffffffffUL;
+    }
+    return h;
+}
+
+static void scales(const ptd_model *m, double *wmax, double *amax)
+{
+    int i;
+    *wmax = 0.0;
+    *amax = 0.0;
+    for (i = 0; i < m->n_bodies; ++i) {
+        if (fabs(m->w[i]) > *wmax) *wmax = fabs(m->w[i]);
+        if (fabs(m->now.wdot[i]) > *amax) *amax = fabs(m->now.wdot[i]);
+    }
+}
+
+/* Find the most urgent inconsistency; returns the switchable index (or -1) and its new mode. */
+static int find_violation(ptd_model *m, ptd_mode *new_mode)
+{
+    int k, best = -1, pass;
+    double wmax, amax, worst = 0.0, acc_tol;
+    scales(m, &wmax, &amax);
+    acc_tol = 1e-9 * (1.0 + amax);
+    /* pass 0: a clutch without normal force is open */
+    for (k = 0; k < m->n_switch; ++k) {
+        ptd__element *el = &m->elements[m->switch_element[k]];
+        if (el->kind == PTD_ONE_WAY_CLUTCH || el->mode == PTD_MODE_OPEN) continue;
+        if (!ptd__clutch_engaged(m, el, m->t)) { *new_mode = PTD_MODE_OPEN; return k; }
+    }
+    /* pass 1: overloaded locks release, the worst first */
+    for (k = 0; k < m->n_switch; ++k) {
+        ptd__element *el = &m->elements[m->switch_element[k]];
+        double lam = m->now.lambda[m->n_fixed + k], excess;
+        if (el->mode != PTD_MODE_STUCK) continue;
+        if (el->kind == PTD_ONE_WAY_CLUTCH) {
+            excess = (double)el->free_direction * lam - torque_tol(0.0);
+            if (excess > 0.0 && excess / (1.0 + fabs(lam)) > worst) {
+                worst = excess / (1.0 + fabs(lam));
+                best = k;
+                *new_mode = PTD_MODE_FREE;
+            }
+        } else {
+            double cap = ptd__clutch_capacity(m, el, m->t);
+            excess = fabs(lam) - cap - torque_tol(cap);
+            if (excess > 0.0 && excess / (1.0 + cap) > worst) {
+                worst = excess / (1.0 + cap);
+                best = k;
+                *new_mode = lam > 0.0 ? PTD_MODE_SLIP_POSITIVE : PTD_MODE_SLIP_NEGATIVE;
+            }
+        }
+    }
+    if (best >= 0) return best;
+    /* pass 2: engagements and lock-ups */
+    for (pass = 0; pass < 1; ++pass) {
+        for (k = 0; k < m->n_switch; ++k) {
+            ptd__element *el = &m->elements[m->switch_element[k]];
+            double slip = rel_speed(m->w, el), acc = rel_speed(m->now.wdot, el);
+            double vtol = 1e-9 * (1.0 + wmax) + 10.0 * m->def.event_tolerance * fabs(acc);
+            if (el->kind == PTD_ONE_WAY_CLUTCH) {
+                double fd = (double)el->free_direction;
+                if (el->mode == PTD_MODE_FREE &&
+                    (fd * slip < -vtol || (fd * slip <= vtol && fd * acc < -acc_tol))) {
+                    *new_mode = PTD_MODE_LOCKED;
+                    return k;
+                }
+                continue;
+            }
+            switch (el->mode) {
+            case PTD_MODE_OPEN:
+                *new_mode = fabs(slip) <= vtol ? PTD_MODE_STUCK : slip > 0.0 ? PTD_MODE_SLIP_POSITIVE : PTD_MODE_SLIP_NEGATIVE;
+                return k; /* engaged (pass 0 found no open one without force) */
+            case PTD_MODE_SLIP_POSITIVE:
+            case PTD_MODE_SLIP_NEGATIVE: {
+                double dir = (double)el->mode;
+                if (dir * slip < -vtol) {
+                    *new_mode = slip > 0.0 ? PTD_MODE_SLIP_POSITIVE : PTD_MODE_SLIP_NEGATIVE;
+                    return k;
+                }
+                if (dir * slip <= vtol && dir * acc < -acc_tol) {
+                    *new_mode = PTD_MODE_STUCK; /* it would reverse at once: try to hold */
+                    return k;
+                }
+                break;
+            }
+            default:
+                break;
+            }
+        }
+    }
+    return -1;
+}
+
+/* Open clutches without force are fine; an OPEN clutch is only a violation when engaged. */
+static int open_but_engaged(ptd_model *m, int k)
+{
+    ptd__element *el = &m->elements[m->switch_element[k]];
+    return el->kind != PTD_ONE_WAY_CLUTCH && el->mode == PTD_MODE_OPEN && ptd__clutch_engaged(m, el, m->t);
+}
+
+/* Mass-weighted projection of the speeds onto the active constraints:
+ * [M A^T; A 0] [w+; mu] = [M w-; 0] conserves momentum and removes the residual slip. */
+static ptd_status project(ptd_model *m)
+{
+    int i, n = m->n_bodies, na = ptd__solver_active_rows(m);
+    ptd_status st;
+    for (i = 0; i < n; ++i) m->rhs[i] = m->inertia[i] * m->w[i];
+    for (i = n; i < n + na; ++i) m->rhs[i] = 0.0;
+    st = ptd__solver_solve(m, m->rhs);
+    if (st) return st;
+    memcpy(m->w, m->rhs, (size_t)n * sizeof(double));
+    return PTD_OK;
+}
+
+static ptd_status cycle_error(ptd_model *m, const char *why)
+{
+    char list[300];
+    int k;
+    list[0] = '\0';
+    for (k = 0; k < m->n_switch && strlen(list) < sizeof(list) - 140; ++k) {
+        const ptd__element *el = &m->elements[m->switch_element[k]];
+        if ((int)el->mode != m->mode_save[k]) {
+            if (list[0]) strcat(list, ", ");
+            strncat(list, el->name, 120);
+        }
+    }
+    return ptd__fail(m, PTD_ERR_MODES, "no consistent clutch modes at t = %g s (%s); elements involved: %s",
+                     m->t, why, list[0] ? list : "(none changed)");
+}
+
+ptd_status ptd__modes_consistent(ptd_model *m, int forced_count, const int *forced_sw, int at_knot)
+{
+    int it, max_it, k, n_hist = 0, new_lock = 0;
+    ptd_status st;
+    (void)forced_count;
+    (void)forced_sw;
+    (void)at_knot;
+    max_it = m->def.max_mode_iterations > 0 ? m->def.max_mode_iterations : 4 * m->n_switch + 16;
+    for (it = 0;; ++it) {
+        ptd_mode to = PTD_MODE_NONE;
+        unsigned long h;
+        int i;
+        st = ptd__refresh(m);
+        if (st) return st;
+        k = find_violation(m, &to);
+        if (k < 0) break;
+        if (it >= max_it) return cycle_error(m, "iteration limit reached");
+        (void)open_but_engaged;
+        m->elements[m->switch_element[k]].mode = to;
+        h = mode_hash(m);
+        for (i = 0; i < n_hist && i < PTD_MODE_HISTORY; ++i)
+            if (m->mode_history[i] == h) return cycle_error(m, "the modes cycle");
+        m->mode_history[n_hist % PTD_MODE_HISTORY] = h;
+        n_hist++;
+    }
+    for (k = 0; k < m->n_switch; ++k) {
+        ptd__element *el = &m->elements[m->switch_element[k]];
+        if ((int)el->mode != m->mode_save[k]) {
+            ptd__log_event(m, m->switch_element[k], (ptd_mode)m->mode_save[k], el->mode);
+            if (el->mode == PTD_MODE_STUCK) new_lock = 1;
+        }
+    }
+    if (new_lock) {
+        st = project(m);
+        if (!st) st = ptd__evaluate(m, m->t, m->q, m->w, &m->now, 1);
+        if (st) return st;
+    }
+    return PTD_OK;
+}
+
+/* Resolve AUTO initial modes, check explicit ones against the initial speeds, project the speeds
+ * onto the initial constraints and run the consistent-mode iteration. */
+ptd_status ptd__modes_initial(ptd_model *m)
+{
+    int k, r, i;
+    double wmax = 0.0, tol;
+    ptd_status st;
+    for (i = 0; i < m->n_bodies; ++i)
+        if (fabs(m->w[i]) > wmax) wmax = fabs(m->w[i]);
+    tol = 1e-6 * (1.0 + wmax);
+    for (r = 0; r < m->n_fixed; ++r) {
+        const ptd__row *row = &m->rows[r];
+        double s = 0.0;
+        for (k = 0; k < row->n; ++k) s += row->coef[k] * m->w[row->body[k]];
+        if (fabs(s) > tol) {
+            const ptd__element *el = &m->elements[row->element];
+            return ptd__fail(m, PTD_ERR_VALUE, "%s '%s': the initial speeds violate its constraint by %g rad/s",
+                             ptd_element_kind_string(el->kind), el->name, s);
+        }
+    }
+    for (k = 0; k < m->n_switch; ++k) {
+        ptd__element *el = &m->elements[m->switch_element[k]];
+        double slip = rel_speed(m->w, el);
+        const char *kind = ptd_element_kind_string(el->kind);
+        if (el->kind == PTD_ONE_WAY_CLUTCH) {
+            double fd = (double)el->free_direction;
+            if (el->mode == PTD_MODE_AUTO) el->mode = fd * slip > tol ? PTD_MODE_FREE : PTD_MODE_LOCKED;
+            if (el->mode == PTD_MODE_LOCKED && fabs(slip) > tol)
+                return ptd__fail(m, PTD_ERR_VALUE, "one_way_clutch '%s' starts locked but its relative speed is %g rad/s", el->name, slip);
+            if (fd * slip < -tol)
+                return ptd__fail(m, PTD_ERR_VALUE, "one_way_clutch '%s' starts with relative speed %g rad/s against its locking direction",
+                                 el->name, slip);
+            continue;
+        }
+        if (el->mode == PTD_MODE_AUTO) {
+            if (!ptd__clutch_engaged(m, el, m->t)) el->mode = PTD_MODE_OPEN;
+            else if (fabs(slip) <= tol) el->mode = PTD_MODE_STUCK;
+            else el->mode = slip > 0.0 ? PTD_MODE_SLIP_POSITIVE : PTD_MODE_SLIP_NEGATIVE;
+        }
+        if (el->mode == PTD_MODE_STUCK && fabs(slip) > tol)
+            return ptd__fail(m, PTD_ERR_VALUE, "%s '%s' starts stuck but its slip speed is %g rad/s", kind, el->name, slip);
+        if ((el->mode == PTD_MODE_SLIP_POSITIVE && slip < -tol) || (el->mode == PTD_MODE_SLIP_NEGATIVE && slip > tol))
+            return ptd__fail(m, PTD_ERR_VALUE, "%s '%s' starts in mode %s but its slip speed is %g rad/s",
+                             kind, el->name, ptd_mode_string(el->mode), slip);
+    }
+    for (k = 0; k < m->n_switch; ++k) m->mode_save[k] = (int)m->elements[m->switch_element[k]].mode;
+    ptd__mask_from_modes(m);
+    st = ptd__solver_select(m);
+    if (st) return st;
+    st = project(m);
+    if (st) return st;
+    st = ptd__modes_consistent(m, 0, NULL, 1);
+    if (st) return st;
+    return PTD_OK;
+}

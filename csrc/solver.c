@@ -1,0 +1,384 @@
+/* The augmented matrix [M A_S^T; A_S 0] of each active set, factored by KLU and cached by the
+ * active-set mask.  This is the only file that includes klu.h.
+ *
+ * For a fixed active set the matrix is constant, so a set seen before costs no analysis and no
+ * factorization: each RK4 stage is one klu_solve.  Redundant locks (a stuck row implied by the
+ * fixed rows and the stuck rows of lower switchable index) are detected when a set is first
+ * built and dropped from the matrix: the lowest-index element of a redundant group carries the
+ * torque, the others report zero (documented in docs/method.md). */
+#include <string.h>
+#include <math.h>
+#include <klu.h>
+#include "internal.h"
+
+typedef struct ptd__entry {
+    int used;
+    long stamp;
+    unsigned long *mask;     /* mask_words: stuck switchables */
+    unsigned long *dropped;  /* mask_words: stuck but redundant */
+    int n_active;            /* rows in the matrix */
+    int *rows;               /* global row of each active row */
+    int dim;
+    int *Ap, *Ai;
+    double *Ax;
+    klu_symbolic *sym;
+    klu_numeric *num;
+} ptd__entry;
+
+struct ptd__solver {
+    klu_common common;
+    int cap;
+    ptd__entry *entries;
+    int current;
+    long stamp;
+    long n_analyze, n_factor, n_solve, n_hits;
+    double *dense;           /* rank-check workspace: basis rows, n_bodies each */
+    int *pivots;
+    int dense_rows;
+};
+
+#define BIT_WORD(k) ((k) / (int)(8 * sizeof(unsigned long)))
+#define BIT_MASK(k) (1UL << ((k) % (int)(8 * sizeof(unsigned long))))
+
+static void entry_clear(ptd_model *m, ptd__entry *e)
+{
+    ptd__solver *s = m->solver;
+    if (e->num) klu_free_numeric(&e->num, &s->common);
+    if (e->sym) klu_free_symbolic(&e->sym, &s->common);
+    ptd__free(m, e->mask);
+    ptd__free(m, e->dropped);
+    ptd__free(m, e->rows);
+    ptd__free(m, e->Ap);
+    ptd__free(m, e->Ai);
+    ptd__free(m, e->Ax);
+    memset(e, 0, sizeof *e);
+}
+
+ptd_status ptd__solver_create(ptd_model *m)
+{
+    ptd__solver *s = (ptd__solver *)ptd__alloc(m, sizeof *s);
+    if (!s) return ptd__fail(m, PTD_ERR_NOMEM, "out of memory creating the solver");
+    klu_defaults(&s->common);
+    s->cap = m->def.cache_capacity;
+    s->entries = (ptd__entry *)ptd__alloc(m, (size_t)s->cap * sizeof(ptd__entry));
+    if (!s->entries) {
+        ptd__free(m, s);
+        return ptd__fail(m, PTD_ERR_NOMEM, "out of memory creating the factorization cache");
+    }
+    s->current = -1;
+    m->solver = s;
+    return PTD_OK;
+}
+
+void ptd__solver_destroy(ptd_model *m)
+{
+    ptd__solver *s = m->solver;
+    int i;
+    if (!s) return;
+    for (i = 0; i < s->cap; ++i) entry_clear(m, &s->entries[i]);
+    ptd__free(m, s->entries);
+    ptd__free(m, s->dense);
+    ptd__free(m, s->pivots);
+    ptd__free(m, s);
+    m->solver = NULL;
+}
+
+static int mask_equal(const unsigned long *a, const unsigned long *b, int words)
+{
+    int i;
+    for (i = 0; i < words; ++i)
+        if (a[i] != b[i]) return 0;
+    return 1;
+}
+
+static int bit(const unsigned long *mask, int k)
+{
+    return (mask[BIT_WORD(k)] & BIT_MASK(k)) != 0;
+}
+
+/* Dense forward elimination of the candidate rows in order; a row whose remainder is below
+ * 1e-9 of its own size is implied by the rows before it.  Returns the number of independent rows
+ * and marks dependent candidates in keep[] = 0. */
+static ptd_status rank_check(ptd_model *m, const int *cand, int n_cand, int *keep)
+{
+    ptd__solver *s = m->solver;
+    int n = m->n_bodies, r, i, k, nb = 0;
+    if (!s->dense || s->dense_rows < n_cand) {
+        ptd__free(m, s->dense);
+        ptd__free(m, s->pivots);
+        s->dense = (double *)ptd__alloc(m, (size_t)n_cand * (size_t)n * sizeof(double));
+        s->pivots = (int *)ptd__alloc(m, (size_t)n_cand * sizeof(int));
+        s->dense_rows = s->dense && s->pivots ? n_cand : 0;
+        if (!s->dense || !s->pivots) return ptd__fail(m, PTD_ERR_NOMEM, "out of memory in the rank check");
+    }
+    for (r = 0; r < n_cand; ++r) {
+        const ptd__row *row = &m->rows[cand[r]];
+        double *v = s->dense + (size_t)nb * (size_t)n;
+        double size = 0.0, best = 0.0;
+        int piv = -1;
+        for (i = 0; i < n; ++i) v[i] = 0.0;
+        for (k = 0; k < row->n; ++k) {
+            v[row->body[k]] += row->coef[k];
+            if (fabs(row->coef[k]) > size) size = fabs(row->coef[k]);
+        }
+        for (k = 0; k < nb; ++k) {
+            const double *b = s->dense + (size_t)k * (size_t)n;
+            double f = v[s->pivots[k]];
+            if (f != 0.0)
+                for (i = 0; i < n; ++i) v[i] -= f * b[i];
+        }
+        for (i = 0; i < n; ++i)
+            if (fabs(v[i]) > best) { best = fabs(v[i]); piv = i; }
+        if (piv < 0 || best <= 1e-9 * size) {
+            keep[r] = 0;
+            continue;
+        }
+        keep[r] = 1;
+        {
+            double inv = 1.0 / v[piv];
+            for (i = 0; i < n; ++i) v[i] *= inv;
+        }
+        s->pivots[nb++] = piv;
+    }
+    return PTD_OK;
+}
+
+static ptd_status diagnose_singular(ptd_model *m, const ptd__entry *e)
+{
+    int j, r, k;
+    char list[300];
+    size_t len = 0;
+    list[0] = '\0';
+    for (j = 0; j < m->n_bodies; ++j) {
+        int held = 0;
+        if (m->inertia[j] != 0.0) continue;
+        for (r = 0; r < e->n_active && !held; ++r) {
+            const ptd__row *row = &m->rows[e->rows[r]];
+            for (k = 0; k < row->n; ++k)
+                if (row->body[k] == j) held = 1;
+        }
+        if (!held)
+            return ptd__fail(m, PTD_ERR_SINGULAR,
+                             "body '%s' has zero inertia and no active constraint fixes its acceleration: give it an inertia or connect it rigidly",
+                             m->bodies[j].name);
+        if (len < sizeof(list) - 130) {
+            if (len) { strcat(list, ", "); len += 2; }
+            strncat(list, m->bodies[j].name, 120);
+            len = strlen(list);
+        }
+    }
+    for (k = 0; k < m->n_switch; ++k) {
+        const ptd__element *el = &m->elements[m->switch_element[k]];
+        if (bit(e->mask, k) && len < sizeof(list) - 130) {
+            if (len) { strcat(list, ", "); len += 2; }
+            strcat(list, "stuck ");
+            strncat(list, el->name, 120);
+            len = strlen(list);
+        }
+    }
+    return ptd__fail(m, PTD_ERR_SINGULAR,
+                     "singular system matrix: the zero-inertia bodies and locks involved are: %s", len ? list : "(none)");
+}
+
+static int cmp_terms(const ptd__row *row, int *order)
+{
+    int i, j, t;
+    for (i = 0; i < row->n; ++i) order[i] = i;
+    for (i = 1; i < row->n; ++i)
+        for (j = i; j > 0 && row->body[order[j - 1]] > row->body[order[j]]; --j) {
+            t = order[j]; order[j] = order[j - 1]; order[j - 1] = t;
+        }
+    return row->n;
+}
+
+static ptd_status build_entry(ptd_model *m, ptd__entry *e)
+{
+    ptd__solver *s = m->solver;
+    int n = m->n_bodies, words = m->mask_words;
+    int n_cand = 0, r, k, j, nnz, dim, na;
+    int *cand, *keep, *count;
+    ptd_status st = PTD_OK;
+
+    e->mask = (unsigned long *)ptd__alloc(m, (size_t)words * sizeof(unsigned long));
+    e->dropped = (unsigned long *)ptd__alloc(m, (size_t)words * sizeof(unsigned long));
+    cand = (int *)ptd__alloc(m, (size_t)(m->n_rows + 1) * sizeof(int));
+    keep = (int *)ptd__alloc(m, (size_t)(m->n_rows + 1) * sizeof(int));
+    if (!e->mask || !e->dropped || !cand || !keep) {
+        st = ptd__fail(m, PTD_ERR_NOMEM, "out of memory building an active set");
+        goto done;
+    }
+    memcpy(e->mask, m->mask, (size_t)words * sizeof(unsigned long));
+    for (r = 0; r < m->n_fixed; ++r) cand[n_cand++] = r;
+    for (k = 0; k < m->n_switch; ++k)
+        if (bit(m->mask, k)) cand[n_cand++] = m->n_fixed + k;
+    for (r = 0; r < n_cand; ++r) keep[r] = 1;
+    if (n <= PTD_DENSE_RANK_LIMIT && n_cand > 0) {
+        st = rank_check(m, cand, n_cand, keep);
+        if (st) goto done;
+    }
+    na = 0;
+    for (r = 0; r < n_cand; ++r) {
+        if (keep[r]) { na++; continue; }
+        if (cand[r] < m->n_fixed) {
+            const ptd__element *el = &m->elements[m->rows[cand[r]].element];
+            st = ptd__fail(m, PTD_ERR_TOPOLOGY,
+                           "%s '%s': its constraint is implied by the rigid constraints before it (over-constrained; remove it)",
+                           ptd_element_kind_string(el->kind), el->name);
+            goto done;
+        }
+        k = cand[r] - m->n_fixed;
+        e->dropped[BIT_WORD(k)] |= BIT_MASK(k);
+    }
+    e->n_active = na;
+    e->rows = (int *)ptd__alloc(m, (size_t)(na + 1) * sizeof(int));
+    if (!e->rows) { st = ptd__fail(m, PTD_ERR_NOMEM, "out of memory building an active set"); goto done; }
+    na = 0;
+    for (r = 0; r < n_cand; ++r)
+        if (keep[r]) e->rows[na++] = cand[r];
+
+    /* CSC assembly: body columns hold the inertia and the row coefficients (A^T block below M);
+     * lambda columns hold the row coefficients (A block). Rows are sorted within columns. */
+    dim = n + na;
+    count = (int *)ptd__alloc(m, (size_t)(dim + 1) * sizeof(int));
+    if (!count) { st = ptd__fail(m, PTD_ERR_NOMEM, "out of memory building an active set"); goto done; }
+    for (j = 0; j < n; ++j) count[j] = 1;
+    nnz = n;
+    for (r = 0; r < na; ++r) {
+        const ptd__row *row = &m->rows[e->rows[r]];
+        count[n + r] = row->n;
+        for (k = 0; k < row->n; ++k) count[row->body[k]]++;
+        nnz += 2 * row->n;
+    }
+    e->dim = dim;
+    e->Ap = (int *)ptd__alloc(m, (size_t)(dim + 1) * sizeof(int));
+    e->Ai = (int *)ptd__alloc(m, (size_t)nnz * sizeof(int));
+    e->Ax = (double *)ptd__alloc(m, (size_t)nnz * sizeof(double));
+    if (!e->Ap || !e->Ai || !e->Ax) {
+        ptd__free(m, count);
+        st = ptd__fail(m, PTD_ERR_NOMEM, "out of memory building an active set");
+        goto done;
+    }
+    e->Ap[0] = 0;
+    for (j = 0; j < dim; ++j) e->Ap[j + 1] = e->Ap[j] + count[j];
+    for (j = 0; j < dim; ++j) count[j] = e->Ap[j];
+    for (j = 0; j < n; ++j) {
+        e->Ai[count[j]] = j;
+        e->Ax[count[j]++] = m->inertia[j];
+    }
+    for (r = 0; r < na; ++r) {
+        const ptd__row *row = &m->rows[e->rows[r]];
+        int order[PTD_MAX_ROW_TERMS];
+        cmp_terms(row, order);
+        for (k = 0; k < row->n; ++k) {
+            int b = row->body[order[k]];
+            double c = row->coef[order[k]];
+            e->Ai[count[b]] = n + r;
+            e->Ax[count[b]++] = c;
+            e->Ai[count[n + r]] = b;
+            e->Ax[count[n + r]++] = c;
+        }
+    }
+    ptd__free(m, count);
+
+    e->sym = klu_analyze(dim, e->Ap, e->Ai, &s->common);
+    s->n_analyze++;
+    if (!e->sym) {
+        st = s->common.status == KLU_OUT_OF_MEMORY ? ptd__fail(m, PTD_ERR_NOMEM, "out of memory in klu_analyze")
+                                                   : ptd__fail(m, PTD_ERR_SOLVER, "klu_analyze failed (status %d)", s->common.status);
+        goto done;
+    }
+    e->num = klu_factor(e->Ap, e->Ai, e->Ax, e->sym, &s->common);
+    s->n_factor++;
+    if (!e->num || s->common.status == KLU_SINGULAR) {
+        if (s->common.status == KLU_OUT_OF_MEMORY) st = ptd__fail(m, PTD_ERR_NOMEM, "out of memory in klu_factor");
+        else st = diagnose_singular(m, e);
+        goto done;
+    }
+    klu_rcond(e->sym, e->num, &s->common);
+    if (!(s->common.rcond > 1e-13)) {
+        st = diagnose_singular(m, e);
+        goto done;
+    }
+done:
+    ptd__free(m, cand);
+    ptd__free(m, keep);
+    return st;
+}
+
+ptd_status ptd__solver_select(ptd_model *m)
+{
+    ptd__solver *s = m->solver;
+    int i, k, pick = -1;
+    ptd__entry *e;
+    ptd_status st;
+    if (s->current >= 0 && mask_equal(s->entries[s->current].mask, m->mask, m->mask_words)) return PTD_OK;
+    for (i = 0; i < s->cap; ++i)
+        if (s->entries[i].used && mask_equal(s->entries[i].mask, m->mask, m->mask_words)) { pick = i; break; }
+    if (pick >= 0) {
+        s->n_hits++;
+    } else {
+        long oldest = -1;
+        for (i = 0; i < s->cap; ++i)
+            if (!s->entries[i].used) { pick = i; break; }
+        if (pick < 0)
+            for (i = 0; i < s->cap; ++i)
+                if (oldest < 0 || s->entries[i].stamp < oldest) { oldest = s->entries[i].stamp; pick = i; }
+        e = &s->entries[pick];
+        entry_clear(m, e);
+        if (s->current == pick) s->current = -1;
+        st = build_entry(m, e);
+        if (st) {
+            entry_clear(m, e);
+            return st;
+        }
+        e->used = 1;
+    }
+    e = &s->entries[pick];
+    e->stamp = ++s->stamp;
+    s->current = pick;
+    for (k = 0; k < m->n_switch; ++k)
+        m->elements[m->switch_element[k]].redundant = bit(e->dropped, k);
+    return PTD_OK;
+}
+
+ptd_status ptd__solver_solve(ptd_model *m, double *rhs)
+{
+    ptd__solver *s = m->solver;
+    ptd__entry *e = &s->entries[s->current];
+    s->n_solve++;
+    if (!klu_solve(e->sym, e->num, e->dim, 1, rhs, &s->common))
+        return ptd__fail(m, PTD_ERR_SOLVER, "klu_solve failed (status %d)", s->common.status);
+    return PTD_OK;
+}
+
+void ptd__solver_scatter(ptd_model *m, const double *rhs, double *lambda)
+{
+    ptd__solver *s = m->solver;
+    ptd__entry *e = &s->entries[s->current];
+    int r, n = m->n_bodies;
+    for (r = 0; r < m->n_rows; ++r) lambda[r] = 0.0;
+    for (r = 0; r < e->n_active; ++r) lambda[e->rows[r]] = rhs[n + r];
+}
+
+int ptd__solver_active_rows(ptd_model *m)
+{
+    ptd__solver *s = m->solver;
+    if (!s || s->current < 0) return 0;
+    return s->entries[s->current].n_active;
+}
+
+int ptd__solver_redundant(ptd_model *m, int sw)
+{
+    ptd__solver *s = m->solver;
+    if (!s || s->current < 0) return 0;
+    return bit(s->entries[s->current].dropped, sw);
+}
+
+void ptd__solver_counters(const ptd_model *m, long *analyze, long *factor, long *solve, long *hits)
+{
+    const ptd__solver *s = m->solver;
+    *analyze = s ? s->n_analyze : 0;
+    *factor = s ? s->n_factor : 0;
+    *solve = s ? s->n_solve : 0;
+    *hits = s ? s->n_hits : 0;
+}
