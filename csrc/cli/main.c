@@ -157,7 +157,7 @@ static int cmd_check(int argc, char **argv)
             mode = mode_name(es.mode);
         }
         printf("  %3d  %-16s %-18s %s\n", i, ptd_element_name(m, i),
-               ptd_element_kind_string(ptd_element_kind(m, i)), mode);
+               ptd_element_kind_string(ptd_element_get_kind(m, i)), mode);
     }
     printf("fixed constraint rows: %d\n", info.n_fixed_rows);
     printf("switchable elements: %d", info.n_switchable);
@@ -301,7 +301,7 @@ static ptd_status write_row(run *r)
 
 static int is_friction(const ptd_model *m, ptd_id e)
 {
-    int k = ptd_element_kind(m, e);
+    int k = ptd_element_get_kind(m, e);
     return k == PTD_CLUTCH || k == PTD_BRAKE;
 }
 
@@ -384,7 +384,7 @@ static void print_summary(run *r, const char *out_torque_spec)
         ptd_element_state es;
         if (is_friction(r->m, e) && ptd_element_get_state(r->m, e, &es) == PTD_OK) {
             printf("    %-12s %-6s %14.6f J\n", ptd_element_name(r->m, e),
-                   ptd_element_kind_string(ptd_element_kind(r->m, e)), es.energy);
+                   ptd_element_kind_string(ptd_element_get_kind(r->m, e)), es.energy);
         }
     }
     if (i_on >= 0 && r->n_rows > 0) {

@@ -69,7 +69,7 @@ static void test_two_bodies_and_gear(void **state)
     assert_string_equal(ptd_body_name(m, 1), "a");
     assert_string_equal(ptd_body_name(m, 2), "b");
     assert_string_equal(ptd_element_name(m, 1), "g");
-    assert_int_equal(ptd_element_kind(m, 1), PTD_GEAR);
+    assert_int_equal(ptd_element_get_kind(m, 1), PTD_GEAR);
     assert_int_equal(ptd_model_find_body(m, "b", &id), PTD_OK);
     assert_int_equal(id, 2);
     assert_int_equal(finalize_dof(m), 1);
@@ -89,8 +89,8 @@ static void test_continuation_and_crlf(void **state)
                 "damper c a b damping=1\n");
     assert_int_equal(ptd_model_body_count(m), 2);
     assert_int_equal(ptd_model_element_count(m), 2);
-    assert_int_equal(ptd_element_kind(m, 1), PTD_SPRING);
-    assert_int_equal(ptd_element_kind(m, 2), PTD_DAMPER);
+    assert_int_equal(ptd_element_get_kind(m, 1), PTD_SPRING);
+    assert_int_equal(ptd_element_get_kind(m, 2), PTD_DAMPER);
     assert_int_equal(finalize_dof(m), 2);
     assert_int_equal(ptd_body_get_state(m, 1, &bs), PTD_OK);
     assert_true(bs.speed == 7.0);
@@ -123,7 +123,7 @@ static void test_planetary_and_friction(void **state)
     assert_int_equal(ptd_model_body_count(m), 5);
     assert_int_equal(ptd_model_element_count(m), 8);
     for (i = 0; i < 8; i++) {
-        assert_int_equal(ptd_element_kind(m, i + 1), kinds[i]);
+        assert_int_equal(ptd_element_get_kind(m, i + 1), kinds[i]);
     }
     assert_true(ptd_element_has_mode(m, 2));
     assert_false(ptd_element_has_mode(m, 1));
@@ -144,10 +144,10 @@ static void test_engine_converter_vehicle(void **state)
                 "torque_converter tc e t sr=[0, 0.5, 1] k=[200, 220, inf] tr=[2, 1.5, 1]\n"
                 "gear fd t w teeth_input=10 teeth_output=40\n"
                 "vehicle car w mass=1000 radius=0.3 rolling_resistance=0.01 drag_area=0.6\n");
-    assert_int_equal(ptd_element_kind(m, 1), PTD_ENGINE);
-    assert_int_equal(ptd_element_kind(m, 2), PTD_TORQUE_CONVERTER);
-    assert_int_equal(ptd_element_kind(m, 3), PTD_GEAR);
-    assert_int_equal(ptd_element_kind(m, 4), PTD_VEHICLE);
+    assert_int_equal(ptd_element_get_kind(m, 1), PTD_ENGINE);
+    assert_int_equal(ptd_element_get_kind(m, 2), PTD_TORQUE_CONVERTER);
+    assert_int_equal(ptd_element_get_kind(m, 3), PTD_GEAR);
+    assert_int_equal(ptd_element_get_kind(m, 4), PTD_VEHICLE);
     assert_int_equal(finalize_dof(m), 2);
     ptd_model_destroy(m);
 }
@@ -170,9 +170,9 @@ static void test_reference_model(void **state)
     assert_int_equal(ptd_model_body_count(m), 10);
     assert_int_equal(ptd_model_element_count(m), 13);
     assert_int_equal(ptd_model_find_element(m, "owc", &id), PTD_OK);
-    assert_int_equal(ptd_element_kind(m, id), PTD_ONE_WAY_CLUTCH);
+    assert_int_equal(ptd_element_get_kind(m, id), PTD_ONE_WAY_CLUTCH);
     assert_int_equal(ptd_model_find_element(m, "b2", &id), PTD_OK);
-    assert_int_equal(ptd_element_kind(m, id), PTD_BRAKE);
+    assert_int_equal(ptd_element_get_kind(m, id), PTD_BRAKE);
     /* 10 bodies - (2 joints + 2 planetary + ud + owc + final drive) = 3 */
     assert_int_equal(finalize_dof(m), 3);
     ptd_model_destroy(m);
