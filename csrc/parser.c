@@ -1714,9 +1714,7 @@ ptd_status ptd_load_text_ex(const char *text, long length, const char *origin, c
         if (r <= 0) {
             break;
         }
-        if (p->nt > 1) {
-            r = do_line(p);
-        }
+        r = p->nt > 1 ? do_line(p) : 0;
         scratch_free(p);
         if (r != 0) {
             break;

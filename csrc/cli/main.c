@@ -94,6 +94,20 @@ static const char *mode_name(int mode)
     return ptd_mode_string((ptd_mode)mode);
 }
 
+/* Mode name as the element's kind says it: one-way clutches are locked / free. */
+static const char *elem_mode_name(const ptd_model *m, ptd_id e, int mode)
+{
+    if (ptd_element_get_kind(m, e) == PTD_ONE_WAY_CLUTCH) {
+        if (mode == PTD_MODE_LOCKED) {
+            return "locked";
+        }
+        if (mode == PTD_MODE_FREE) {
+            return "free";
+        }
+    }
+    return mode_name(mode);
+}
+
 /* ------------------------------------------------------------------ check */
 
 static int cmd_check(int argc, char **argv)
@@ -154,7 +168,7 @@ static int cmd_check(int argc, char **argv)
         ptd_element_state es;
         const char *mode = "-";
         if (ptd_element_has_mode(m, i) && ptd_element_get_state(m, i, &es) == PTD_OK) {
-            mode = mode_name(es.mode);
+            mode = elem_mode_name(m, i, es.mode);
         }
         printf("  %3d  %-16s %-18s %s\n", i, ptd_element_name(m, i),
                ptd_element_kind_string(ptd_element_get_kind(m, i)), mode);
@@ -337,7 +351,7 @@ static void print_summary(run *r, const char *out_torque_spec)
     printf("  events: %ld\n", n);
     for (i = 0; i < n && i < 20; i++) {
         printf("    t = %.9f s  %-12s %s -> %s\n", ev[i].time, ptd_element_name(r->m, ev[i].element),
-               mode_name(ev[i].from), mode_name(ev[i].to));
+               elem_mode_name(r->m, ev[i].element, ev[i].from), elem_mode_name(r->m, ev[i].element, ev[i].to));
     }
     for (i = 0; i < n; i++) {
         if (is_friction(r->m, ev[i].element) && ev[i].from == PTD_MODE_OPEN && ev[i].to != PTD_MODE_OPEN) {
@@ -364,11 +378,12 @@ static void print_summary(run *r, const char *out_torque_spec)
             }
         }
         printf("  shift start: t = %.6f s (%s %s -> %s)\n", t_s, ptd_element_name(r->m, on),
-               mode_name(ev[i_on].from), mode_name(ev[i_on].to));
+               elem_mode_name(r->m, on, ev[i_on].from), elem_mode_name(r->m, on, ev[i_on].to));
         if (i_rel >= 0) {
             printf("  torque phase:  %.6f s  (%.6f .. %.6f s, ends as %s goes %s -> %s)\n", ev[i_rel].time - t_s,
-                   t_s, ev[i_rel].time, ptd_element_name(r->m, ev[i_rel].element), mode_name(ev[i_rel].from),
-                   mode_name(ev[i_rel].to));
+                   t_s, ev[i_rel].time, ptd_element_name(r->m, ev[i_rel].element),
+                   elem_mode_name(r->m, ev[i_rel].element, ev[i_rel].from),
+                   elem_mode_name(r->m, ev[i_rel].element, ev[i_rel].to));
         } else {
             printf("  torque phase:  n/a (no other element released)\n");
         }
