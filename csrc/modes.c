@@ -143,8 +143,9 @@ static int find_violation(ptd_model *m, ptd_mode *new_mode)
             }
             switch (el->mode) {
             case PTD_MODE_OPEN:
+                if (!ptd__clutch_engaged(m, el, m->t)) break;
                 *new_mode = fabs(slip) <= vtol ? PTD_MODE_STUCK : slip > 0.0 ? PTD_MODE_SLIP_POSITIVE : PTD_MODE_SLIP_NEGATIVE;
-                return k; /* engaged (pass 0 found no open one without force) */
+                return k;
             case PTD_MODE_SLIP_POSITIVE:
             case PTD_MODE_SLIP_NEGATIVE: {
                 double dir = (double)el->mode;
@@ -164,13 +165,6 @@ static int find_violation(ptd_model *m, ptd_mode *new_mode)
         }
     }
     return -1;
-}
-
-/* Open clutches without force are fine; an OPEN clutch is only a violation when engaged. */
-static int open_but_engaged(ptd_model *m, int k)
-{
-    ptd__element *el = &m->elements[m->switch_element[k]];
-    return el->kind != PTD_ONE_WAY_CLUTCH && el->mode == PTD_MODE_OPEN && ptd__clutch_engaged(m, el, m->t);
 }
 
 /* Mass-weighted projection of the speeds onto the active constraints:
@@ -220,7 +214,6 @@ ptd_status ptd__modes_consistent(ptd_model *m, int forced_count, const int *forc
         k = find_violation(m, &to);
         if (k < 0) break;
         if (it >= max_it) return cycle_error(m, "iteration limit reached");
-        (void)open_but_engaged;
         m->elements[m->switch_element[k]].mode = to;
         h = mode_hash(m);
         for (i = 0; i < n_hist && i < PTD_MODE_HISTORY; ++i)
