@@ -200,7 +200,7 @@ ptd_status ptd__solver_solve(ptd_model *m, double *rhs);
 void ptd__solver_scatter(ptd_model *m, const double *rhs, double *lambda);
 int ptd__solver_active_rows(ptd_model *m);
 int ptd__solver_redundant(ptd_model *m, int sw);
-void ptd__solver_counters(const ptd_model *m, long *analyze, long *factor, long *solve, long *hits);
+void ptd__solver_counters(const ptd_model *m, long *analyze, long *factor, long *solve, long *hits, long *op);
 
 /* integrator.c */
 ptd_status ptd__evaluate(ptd_model *m, double t, const double *q, const double *w, ptd__eval *out, int store);

@@ -159,6 +159,7 @@ ptd_model_def ptd_default_model_def(void)
     d.cache_capacity = 32;
     d.event_log_capacity = 4096;
     d.start_time = 0.0;
+    d.dense_operator_max_dim = 64;
     return d;
 }
 
@@ -170,7 +171,7 @@ ptd_status ptd_model_create(const ptd_model_def *def, ptd_model **out)
     *out = NULL;
     if (!(d.max_step > 0.0) || !ptd__finite(d.max_step) || !(d.event_tolerance > 0.0) ||
         !ptd__finite(d.event_tolerance) || d.max_events_per_step < 1 || d.cache_capacity < 1 ||
-        d.event_log_capacity < 1 || d.max_mode_iterations < 0 || !ptd__finite(d.start_time))
+        d.event_log_capacity < 1 || d.max_mode_iterations < 0 || d.dense_operator_max_dim < 0 || !ptd__finite(d.start_time))
         return PTD_ERR_VALUE;
     m = (ptd_model *)calloc(1, sizeof *m);
     if (!m) return PTD_ERR_NOMEM;
@@ -491,7 +492,7 @@ ptd_status ptd_model_get_info(const ptd_model *m, ptd_model_info *out)
     out->active_mask = m->mask_words > 0 ? m->mask[0] : 0;
     out->n_steps = m->n_steps;
     out->n_events = m->n_events;
-    ptd__solver_counters(m, &out->n_analyze, &out->n_factor, &out->n_solve, &out->n_cache_hits);
+    ptd__solver_counters(m, &out->n_analyze, &out->n_factor, &out->n_solve, &out->n_cache_hits, &out->n_operator);
     return PTD_OK;
 }
 

@@ -10,6 +10,7 @@
 #include <math.h>
 #include <klu.h>
 #include "internal.h"
+#include "ptdyn_bench.h"
 
 typedef struct ptd__entry {
     int used;
@@ -23,6 +24,7 @@ typedef struct ptd__entry {
     double *Ax;
     klu_symbolic *sym;
     klu_numeric *num;
+    double *G;               /* dim x n row-major: K^-1 restricted to right-hand sides [Q; 0], or NULL */
 } ptd__entry;
 
 struct ptd__solver {
@@ -31,7 +33,10 @@ struct ptd__solver {
     ptd__entry *entries;
     int current;
     long stamp;
-    long n_analyze, n_factor, n_solve, n_hits;
+    long n_analyze, n_factor, n_solve, n_hits, n_operator;
+    double *tmp;             /* n: copy of the forces for the dense operator */
+    ptd_bench_solve_fn override;
+    void *override_ctx;
     double *dense;           /* rank-check workspace: basis rows, n_bodies each */
     int *pivots;
     int dense_rows;
@@ -51,6 +56,7 @@ static void entry_clear(ptd_model *m, ptd__entry *e)
     ptd__free(m, e->Ap);
     ptd__free(m, e->Ai);
     ptd__free(m, e->Ax);
+    ptd__free(m, e->G);
     memset(e, 0, sizeof *e);
 }
 
@@ -66,6 +72,12 @@ ptd_status ptd__solver_create(ptd_model *m)
         return ptd__fail(m, PTD_ERR_NOMEM, "out of memory creating the factorization cache");
     }
     s->current = -1;
+    s->tmp = (double *)ptd__alloc(m, (size_t)(m->n_bodies + 1) * sizeof(double));
+    if (!s->tmp) {
+        ptd__free(m, s->entries);
+        ptd__free(m, s);
+        return ptd__fail(m, PTD_ERR_NOMEM, "out of memory creating the solver");
+    }
     m->solver = s;
     return PTD_OK;
 }
@@ -77,6 +89,7 @@ void ptd__solver_destroy(ptd_model *m)
     if (!s) return;
     for (i = 0; i < s->cap; ++i) entry_clear(m, &s->entries[i]);
     ptd__free(m, s->entries);
+    ptd__free(m, s->tmp);
     ptd__free(m, s->dense);
     ptd__free(m, s->pivots);
     ptd__free(m, s);
@@ -299,6 +312,29 @@ static ptd_status build_entry(ptd_model *m, ptd__entry *e)
         st = diagnose_singular(m, e);
         goto done;
     }
+    if (dim <= m->def.dense_operator_max_dim) {
+        /* Small systems: every solve has the form K x = [Q; 0], so x = G Q with G the first n
+         * columns of K^-1, formed once here by n solves; a stage then costs dim*n multiply-adds,
+         * far less than a sparse triangular solve's indexing. */
+        double *col = (double *)ptd__alloc(m, (size_t)dim * sizeof(double));
+        e->G = (double *)ptd__alloc(m, (size_t)dim * (size_t)n * sizeof(double));
+        if (!col || !e->G) {
+            ptd__free(m, col);
+            st = ptd__fail(m, PTD_ERR_NOMEM, "out of memory forming the dense operator");
+            goto done;
+        }
+        for (j = 0; j < n; ++j) {
+            for (r = 0; r < dim; ++r) col[r] = 0.0;
+            col[j] = 1.0;
+            if (!klu_solve(e->sym, e->num, dim, 1, col, &s->common)) {
+                ptd__free(m, col);
+                st = ptd__fail(m, PTD_ERR_SOLVER, "klu_solve failed forming the dense operator");
+                goto done;
+            }
+            for (r = 0; r < dim; ++r) e->G[(size_t)r * (size_t)n + (size_t)j] = col[r];
+        }
+        ptd__free(m, col);
+    }
 done:
     ptd__free(m, cand);
     ptd__free(m, keep);
@@ -345,6 +381,25 @@ ptd_status ptd__solver_solve(ptd_model *m, double *rhs)
 {
     ptd__solver *s = m->solver;
     ptd__entry *e = &s->entries[s->current];
+    if (s->override) {
+        s->n_solve++;
+        if (s->override(s->override_ctx, e->dim, e->Ap, e->Ai, e->Ax, rhs) != 0)
+            return ptd__fail(m, PTD_ERR_SOLVER, "the benchmark solver failed");
+        return PTD_OK;
+    }
+    if (e->G) {
+        int n = m->n_bodies, i, j;
+        const double *g = e->G;
+        double *q = s->tmp;
+        memcpy(q, rhs, (size_t)n * sizeof(double));
+        for (i = 0; i < e->dim; ++i, g += n) {
+            double acc = 0.0;
+            for (j = 0; j < n; ++j) acc += g[j] * q[j];
+            rhs[i] = acc;
+        }
+        s->n_operator++;
+        return PTD_OK;
+    }
     s->n_solve++;
     if (!klu_solve(e->sym, e->num, e->dim, 1, rhs, &s->common))
         return ptd__fail(m, PTD_ERR_SOLVER, "klu_solve failed (status %d)", s->common.status);
@@ -374,11 +429,32 @@ int ptd__solver_redundant(ptd_model *m, int sw)
     return bit(s->entries[s->current].dropped, sw);
 }
 
-void ptd__solver_counters(const ptd_model *m, long *analyze, long *factor, long *solve, long *hits)
+void ptd__solver_counters(const ptd_model *m, long *analyze, long *factor, long *solve, long *hits, long *op)
 {
     const ptd__solver *s = m->solver;
+    *op = s ? s->n_operator : 0;
     *analyze = s ? s->n_analyze : 0;
     *factor = s ? s->n_factor : 0;
     *solve = s ? s->n_solve : 0;
     *hits = s ? s->n_hits : 0;
+}
+
+/* Benchmark hook (ptdyn_bench.h): replace the linear solve of every stage. */
+void ptd_bench_set_solver(ptd_model *m, ptd_bench_solve_fn fn, void *ctx)
+{
+    if (!m || !m->solver) return;
+    m->solver->override = fn;
+    m->solver->override_ctx = ctx;
+}
+
+int ptd_bench_current_matrix(ptd_model *m, int *dim, const int **Ap, const int **Ai, const double **Ax)
+{
+    ptd__entry *e;
+    if (!m || !m->solver || m->solver->current < 0) return -1;
+    e = &m->solver->entries[m->solver->current];
+    *dim = e->dim;
+    *Ap = e->Ap;
+    *Ai = e->Ai;
+    *Ax = e->Ax;
+    return 0;
 }

@@ -131,6 +131,7 @@ typedef struct ptd_model_def {
     int cache_capacity;       /* factorizations kept, one per active set (default 32) */
     int event_log_capacity;   /* events kept in the ring-buffer log (default 4096) */
     double start_time;        /* initial time [s] (default 0) */
+    int dense_operator_max_dim; /* augmented systems up to this size use a dense precomputed operator instead of klu_solve (default 64; 0 = always klu_solve) */
 } ptd_model_def;
 
 /** Default numerical settings. */
@@ -380,6 +381,7 @@ typedef struct ptd_model_info {
     long n_analyze;        /* klu_analyze calls */
     long n_factor;         /* klu_factor calls */
     long n_solve;          /* klu_solve calls */
+    long n_operator;       /* solves done by the dense operator (small systems) */
     long n_cache_hits;     /* active-set changes served from the cache */
     long n_alloc;          /* allocations made by ptdyn itself (not counting KLU) */
 } ptd_model_info;
