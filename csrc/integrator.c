@@ -176,6 +176,9 @@ static ptd_status build_structure(ptd_model *m)
     m->g_lo = vec(m, 2 * n_switch, &ok);
     m->g_hi = vec(m, 2 * n_switch, &ok);
     m->g_tmp = vec(m, 2 * n_switch, &ok);
+    m->g_thr = vec(m, 2 * n_switch, &ok);
+    m->g_cand = (int *)ptd__alloc(m, (size_t)(2 * n_switch + 1) * sizeof(int));
+    if (!m->g_cand) ok = 0;
     m->rhs = vec(m, n + m->n_rows, &ok);
     m->Q = vec(m, n, &ok);
     if (!ok) return ptd__fail(m, PTD_ERR_NOMEM, "out of memory in finalize");
@@ -288,7 +291,7 @@ static ptd_status locate(ptd_model *m, double t0, double s, double *out_s)
             sc = 0.5 * (lo + hi); /* safeguard: regula falsi stalls on strongly curved guards */
         } else {
             for (j = 0; j < ng; ++j) {
-                if (crossed(glo[j], ghi[j])) {
+                if (m->g_cand[j] && crossed(glo[j], ghi[j])) {
                     double a = glo[j] * flo, b = ghi[j] * fhi;
                     double cand = lo + width * a / (a - b);
                     if (cand < sc) sc = cand;
@@ -301,7 +304,7 @@ static ptd_status locate(ptd_model *m, double t0, double s, double *out_s)
         if (st) return st;
         ptd__guards(m, t0 + sc, m->w1, &m->trial_end, gc);
         for (j = 0; j < ng; ++j)
-            if (crossed(glo[j], gc[j])) any = 1;
+            if (m->g_cand[j] && crossed(glo[j], gc[j])) any = 1;
         if (any) {
             hi = sc;
             memcpy(ghi, gc, (size_t)ng * sizeof(double));
@@ -326,8 +329,8 @@ static int forced_transitions(ptd_model *m, double t, int *forced)
     int k, nf = 0;
     for (k = 0; k < m->n_switch; ++k) {
         ptd__element *el = &m->elements[m->switch_element[k]];
-        int main_cross = crossed(m->g_lo[2 * k], m->g_hi[2 * k]);
-        int force_cross = crossed(m->g_lo[2 * k + 1], m->g_hi[2 * k + 1]);
+        int main_cross = m->g_cand[2 * k] && crossed(m->g_lo[2 * k], m->g_hi[2 * k]);
+        int force_cross = m->g_cand[2 * k + 1] && crossed(m->g_lo[2 * k + 1], m->g_hi[2 * k + 1]);
         ptd_mode to = el->mode;
         double slip;
         if (!main_cross && !force_cross) continue;
@@ -366,8 +369,12 @@ static ptd_status take_step(ptd_model *m, double s, double target, long *events)
         ptd__guards(m, t0, m->w0, &m->now, m->g_lo);
         for (j = 0; j < ng; ++j) if (m->g_lo[j] < 0.0) m->g_lo[j] = 0.0; /* within tolerance at start */
         ptd__guards(m, t0 + s, m->w1, &m->trial_end, m->g_hi);
-        for (j = 0; j < ng; ++j)
-            if (crossed(m->g_lo[j], m->g_hi[j])) any = 1;
+        /* A slip that other locks hold at zero (a redundant group) hovers at round-off: only a
+         * crossing beyond the threshold is an event; the root itself is then located on g = 0. */
+        for (j = 0; j < ng; ++j) {
+            m->g_cand[j] = crossed(m->g_lo[j], m->g_hi[j]) && m->g_hi[j] < -m->g_thr[j];
+            if (m->g_cand[j]) any = 1;
+        }
     }
     if (!any) {
         accept_trial(m, target);

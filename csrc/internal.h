@@ -139,7 +139,9 @@ struct ptd_model {
     ptd__eval stage[4];
     ptd__eval trial_end;
     double *q1, *w1, *e1;        /* result of a trial step */
-    double *g_lo, *g_hi, *g_tmp; /* guards per switchable element */
+    double *g_lo, *g_hi, *g_tmp; /* guards, two slots per switchable element */
+    double *g_thr;               /* per slot: how far below zero a guard must be at a step end to count */
+    int *g_cand;                 /* per slot: crossed at the full step (only these are located) */
     double *rhs;                 /* n + n_rows solver right-hand side */
     double *Q;                   /* generalized forces */
 

@@ -246,6 +246,7 @@ void ptd_model_destroy(ptd_model *m)
     free_eval(m, &m->trial_end);
     ptd__free(m, m->q1); ptd__free(m, m->w1); ptd__free(m, m->e1);
     ptd__free(m, m->g_lo); ptd__free(m, m->g_hi); ptd__free(m, m->g_tmp);
+    ptd__free(m, m->g_thr); ptd__free(m, m->g_cand);
     ptd__free(m, m->rhs); ptd__free(m, m->Q);
     ptd__free(m, m->mode_save);
     ptd__free(m, m->forced);

@@ -38,15 +38,24 @@ static double torque_tol(double capacity)
  * slot 1: slipping -> open (F). */
 void ptd__guards(ptd_model *m, double t, const double *w, const ptd__eval *ev, double *g)
 {
-    int k;
+    int k, i;
+    double wmax = 0.0, thr;
+    for (i = 0; i < m->n_bodies; ++i)
+        if (fabs(w[i]) > wmax) wmax = fabs(w[i]);
+    thr = 1e-10 * (1.0 + wmax); /* far above the constraint drift, far below any real slip */
     for (k = 0; k < m->n_switch; ++k) {
         ptd__element *el = &m->elements[m->switch_element[k]];
         double slip = rel_speed(w, el);
         double lam = ev->lambda[m->n_fixed + k];
         g[2 * k + 1] = 1.0;
+        m->g_thr[2 * k] = 0.0;
+        m->g_thr[2 * k + 1] = 0.0;
         if (el->kind == PTD_ONE_WAY_CLUTCH) {
             if (el->mode == PTD_MODE_STUCK) g[2 * k] = -(double)el->free_direction * lam + torque_tol(0.0);
-            else g[2 * k] = (double)el->free_direction * slip;
+            else {
+                g[2 * k] = (double)el->free_direction * slip;
+                m->g_thr[2 * k] = thr;
+            }
             continue;
         }
         switch (el->mode) {
@@ -58,6 +67,7 @@ void ptd__guards(ptd_model *m, double t, const double *w, const ptd__eval *ev, d
         case PTD_MODE_SLIP_POSITIVE:
         case PTD_MODE_SLIP_NEGATIVE:
             g[2 * k] = (double)el->mode * slip;
+            m->g_thr[2 * k] = thr;
             g[2 * k + 1] = ptd__signal_eval(m, &el->u.clutch.force, t);
             break;
         default: /* open */
