@@ -10,4 +10,6 @@ typedef int (*ptd_bench_solve_fn)(void *ctx, int dim, const int *Ap, const int *
 void ptd_bench_set_solver(ptd_model *model, ptd_bench_solve_fn fn, void *ctx);
 /** The CSC augmented matrix of the current active set (borrowed, owned by the model); 0 on success. */
 int ptd_bench_current_matrix(ptd_model *model, int *dim, const int **Ap, const int **Ai, const double **Ax);
+/** Number of active sets whose factorization is cached now. */
+int ptd_bench_cached_sets(const ptd_model *model);
 #endif

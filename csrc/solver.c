@@ -458,3 +458,12 @@ int ptd_bench_current_matrix(ptd_model *m, int *dim, const int **Ap, const int *
     *Ax = e->Ax;
     return 0;
 }
+
+int ptd_bench_cached_sets(const ptd_model *m)
+{
+    int i, n = 0;
+    if (!m || !m->solver) return 0;
+    for (i = 0; i < m->solver->cap; ++i)
+        if (m->solver->entries[i].used) n++;
+    return n;
+}
