@@ -477,13 +477,21 @@ ptd_status ptd_model_finalize(ptd_model *m)
     ptd_status st;
     if (!m) return PTD_ERR_ARGUMENT;
     if (m->finalized) return ptd__fail(m, PTD_ERR_PHASE, "ptd_model_finalize: the model is already finalized");
+    if (m->finalize_failed)
+        return ptd__fail(m, PTD_ERR_PHASE, "ptd_model_finalize failed before (%s): destroy this model and build a new one", m->finalize_message);
     if (m->n_bodies < 1) return ptd__fail(m, PTD_ERR_VALUE, "ptd_model_finalize: the model has no bodies");
+    m->finalize_failed = 1;
     st = build_structure(m);
     if (!st) st = ptd__solver_create(m);
-    if (st) return st;
-    load_initial_state(m);
-    st = ptd__modes_initial(m);
-    if (st) return st;
+    if (!st) {
+        load_initial_state(m);
+        st = ptd__modes_initial(m);
+    }
+    if (st) {
+        strcpy(m->finalize_message, m->message);
+        return st;
+    }
+    m->finalize_failed = 0;
     m->finalized = 1;
     return PTD_OK;
 }

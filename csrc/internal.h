@@ -104,7 +104,9 @@ typedef struct ptd__eval {
 struct ptd_model {
     ptd_model_def def;
     int finalized;
+    int finalize_failed;         /* structure half built by a failed finalize: only destroy is left */
     char message[PTD_MSG_SIZE];
+    char finalize_message[PTD_MSG_SIZE]; /* why finalize failed, kept for later calls */
 
     int n_bodies, cap_bodies;
     ptd__body *bodies;

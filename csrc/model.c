@@ -265,7 +265,7 @@ const char *ptd_model_last_error(const ptd_model *m)
 static ptd_status check_builder(ptd_model *m)
 {
     if (!m) return PTD_ERR_ARGUMENT;
-    if (m->finalized)
+    if (m->finalized || m->finalize_failed)
         return ptd__fail(m, PTD_ERR_PHASE, "the model is finalized: its structure can no longer change");
     return PTD_OK;
 }
