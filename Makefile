@@ -22,8 +22,15 @@ TEST_SRC := $(wildcard tests/c/test_*.c)
 TEST_BIN := $(patsubst tests/c/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 TEST_SUPPORT := $(filter-out $(TEST_SRC),$(wildcard tests/c/*.c))
 
-.PHONY: all lib deps deps-apt deps-py test test-c test-py demo clean bench
-all: lib $(BUILD)/ptdyn
+.PHONY: all lib deps deps-apt deps-py test test-c test-py demo clean bench examples
+all: lib $(BUILD)/ptdyn examples
+
+EXAMPLE_SRC := $(wildcard examples/*.c)
+EXAMPLE_BIN := $(patsubst examples/%.c,$(BUILD)/examples/%,$(EXAMPLE_SRC))
+examples: $(EXAMPLE_BIN)
+$(BUILD)/examples/%: examples/%.c $(BUILD)/libptdyn.a
+	@mkdir -p $(dir $@)
+	$(CC) -std=c99 -Wall -Wextra -Werror -O2 -Iinclude $< $(BUILD)/libptdyn.a $(LDLIBS_CORE) -o $@
 
 lib: $(BUILD)/libptdyn.a $(BUILD)/libptdyn.so
 
@@ -78,7 +85,7 @@ test-c: $(TEST_BIN)
 
 test-py: deps-py all
 	@if ls tests/python/test_*.py >/dev/null 2>&1; then \
-	  $(PY) -X faulthandler -m pytest -q tests/python; \
+	  $(PY) -X faulthandler -m pytest -q tests/python tests/newtonian; \
 	else echo "no Python tests yet"; fi
 
 demo: deps all
