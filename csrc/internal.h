@@ -57,6 +57,7 @@ typedef struct ptd__converter {
 
 typedef struct ptd__vehicle {
     double mass, radius, rolling_resistance, air_density, drag_area, gravity;
+    double last_grade, roll_force, grade_force; /* forces of the last grade seen: grade rarely changes */
     ptd__signal grade;
 } ptd__vehicle;
 
@@ -191,7 +192,7 @@ double ptd__clutch_kinetic(ptd_model *m, ptd__element *el, double t, double slip
 int ptd__clutch_engaged(ptd_model *m, ptd__element *el, double t);
 double ptd__engine_torque(ptd__engine *e, double speed, double throttle);
 void ptd__converter_torques(ptd__converter *c, double w_pump, double w_turbine, double *t_pump, double *t_turbine);
-double ptd__vehicle_road_torque(const ptd__vehicle *v, double w_wheel, double grade);
+double ptd__vehicle_road_torque(ptd__vehicle *v, double w_wheel, double grade);
 
 /* solver.c: the only user of klu.h */
 ptd_status ptd__solver_create(ptd_model *m);

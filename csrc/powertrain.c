@@ -258,19 +258,26 @@ ptd_status ptd_add_vehicle(ptd_model *m, const ptd_vehicle_def *def, ptd_id *out
     v->air_density = def->air_density;
     v->drag_area = def->drag_area;
     v->gravity = def->gravity;
+    v->last_grade = 0.0;
+    v->roll_force = v->mass * v->gravity * v->rolling_resistance;
+    v->grade_force = 0.0;
     if (!st) st = ptd__signal_copy(m, owner, "grade", &def->grade, &v->grade);
     return finish(m, st, out_id);
 }
 
 /* Road torque resisting the wheel [N*m]: r (m g f_r sgn(v) cos(grade) + 1/2 rho CdA v|v| + m g sin(grade)). */
-double ptd__vehicle_road_torque(const ptd__vehicle *v, double w_wheel, double grade)
+double ptd__vehicle_road_torque(ptd__vehicle *v, double w_wheel, double grade)
 {
     double speed = v->radius * w_wheel;
-    double roll = v->mass * v->gravity * v->rolling_resistance * cos(grade);
-    double s;
+    double roll, s;
+    if (grade != v->last_grade) {
+        v->last_grade = grade;
+        v->roll_force = v->mass * v->gravity * v->rolling_resistance * cos(grade);
+        v->grade_force = v->mass * v->gravity * sin(grade);
+    }
+    roll = v->roll_force;
     if (speed > PTD_ROLLING_SPEED_EPS) s = 1.0;
     else if (speed < -PTD_ROLLING_SPEED_EPS) s = -1.0;
     else s = speed / PTD_ROLLING_SPEED_EPS;
-    return v->radius * (roll * s + 0.5 * v->air_density * v->drag_area * speed * fabs(speed) +
-                        v->mass * v->gravity * sin(grade));
+    return v->radius * (roll * s + 0.5 * v->air_density * v->drag_area * speed * fabs(speed) + v->grade_force);
 }

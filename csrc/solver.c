@@ -24,7 +24,7 @@ typedef struct ptd__entry {
     double *Ax;
     klu_symbolic *sym;
     klu_numeric *num;
-    double *G;               /* dim x n row-major: K^-1 restricted to right-hand sides [Q; 0], or NULL */
+    double *G;               /* dim x n column-major: K^-1 restricted to right-hand sides [Q; 0], or NULL */
 } ptd__entry;
 
 struct ptd__solver {
@@ -331,7 +331,7 @@ static ptd_status build_entry(ptd_model *m, ptd__entry *e)
                 st = ptd__fail(m, PTD_ERR_SOLVER, "klu_solve failed forming the dense operator");
                 goto done;
             }
-            for (r = 0; r < dim; ++r) e->G[(size_t)r * (size_t)n + (size_t)j] = col[r];
+            memcpy(e->G + (size_t)j * (size_t)dim, col, (size_t)dim * sizeof(double));
         }
         ptd__free(m, col);
     }
@@ -391,11 +391,15 @@ ptd_status ptd__solver_solve(ptd_model *m, double *rhs)
         int n = m->n_bodies, i, j;
         const double *g = e->G;
         double *q = s->tmp;
+        int dim = e->dim;
         memcpy(q, rhs, (size_t)n * sizeof(double));
-        for (i = 0; i < e->dim; ++i, g += n) {
-            double acc = 0.0;
-            for (j = 0; j < n; ++j) acc += g[j] * q[j];
-            rhs[i] = acc;
+        /* column sweeps (axpy) vectorize without reassociating sums */
+        for (i = 0; i < dim; ++i) rhs[i] = g[i] * q[0];
+        for (j = 1; j < n; ++j) {
+            const double *gc = g + (size_t)j * (size_t)dim;
+            double qj = q[j];
+            if (qj == 0.0) continue;
+            for (i = 0; i < dim; ++i) rhs[i] += gc[i] * qj;
         }
         s->n_operator++;
         return PTD_OK;
