@@ -163,8 +163,7 @@ static ptd_status build_structure(ptd_model *m)
     if (!m->mask || !m->mode_save || !m->forced || !m->log) return ptd__fail(m, PTD_ERR_NOMEM, "out of memory in finalize");
 
     m->q = vec(m, n, &ok); m->w = vec(m, n, &ok); m->e = vec(m, m->n_energy, &ok);
-    m->q0 = vec(m, n, &ok); m->w0 = vec(m, n, &ok); m->e0 = vec(m, m->n_energy, &ok);
-    m->qs = vec(m, n, &ok); m->ws = vec(m, n, &ok);
+    m->qs = vec(m, n, &ok);
     m->q1 = vec(m, n, &ok); m->w1 = vec(m, n, &ok); m->e1 = vec(m, m->n_energy, &ok);
     for (i = 0; i < 4; ++i) {
         m->kq[i] = vec(m, n, &ok);
@@ -203,6 +202,7 @@ ptd_status ptd__evaluate(ptd_model *m, double t, const double *q, const double *
 ptd_status ptd__refresh(ptd_model *m)
 {
     ptd_status st;
+    m->guards_valid = 0;
     ptd__mask_from_modes(m);
     st = ptd__solver_select(m);
     if (st) return st;
@@ -211,43 +211,43 @@ ptd_status ptd__refresh(ptd_model *m)
     return st;
 }
 
-/* One classical RK4 step of length s from (t, q0, w0, e0) with k1 = m->now; result in q1, w1, e1
- * and its end evaluation in trial_end. */
+/* One classical RK4 step of length s from the current state (t, q, w, e) with k1 = m->now;
+ * result in q1, w1, e1 and its end evaluation in trial_end.  The stage speeds are written
+ * straight into kq[] (they are the angle derivatives of the next stage): no copies. */
 static ptd_status rk4(ptd_model *m, double t, double s)
 {
     int i, n = m->n_bodies, ne = m->n_energy;
     double h2 = 0.5 * s, h6 = s / 6.0;
-    const double *k1w = m->now.wdot, *k1q = m->w0;
+    const double *q0 = m->q, *w0 = m->w, *k1w = m->now.wdot;
+    double *k2q = m->kq[1], *k3q = m->kq[2], *k4q = m->kq[3], *qs = m->qs;
+    const double *k2w = m->stage[1].wdot, *k3w = m->stage[2].wdot, *k4w = m->stage[3].wdot;
     ptd_status st;
     for (i = 0; i < n; ++i) {
-        m->qs[i] = m->q0[i] + h2 * k1q[i];
-        m->ws[i] = m->w0[i] + h2 * k1w[i];
+        qs[i] = q0[i] + h2 * w0[i];
+        k2q[i] = w0[i] + h2 * k1w[i];
     }
-    memcpy(m->kq[1], m->ws, (size_t)n * sizeof(double));
-    st = ptd__evaluate(m, t + h2, m->qs, m->ws, &m->stage[1], 0);
+    st = ptd__evaluate(m, t + h2, qs, k2q, &m->stage[1], 0);
     if (st) return st;
     for (i = 0; i < n; ++i) {
-        m->qs[i] = m->q0[i] + h2 * m->kq[1][i];
-        m->ws[i] = m->w0[i] + h2 * m->stage[1].wdot[i];
+        qs[i] = q0[i] + h2 * k2q[i];
+        k3q[i] = w0[i] + h2 * k2w[i];
     }
-    memcpy(m->kq[2], m->ws, (size_t)n * sizeof(double));
-    st = ptd__evaluate(m, t + h2, m->qs, m->ws, &m->stage[2], 0);
+    st = ptd__evaluate(m, t + h2, qs, k3q, &m->stage[2], 0);
     if (st) return st;
     for (i = 0; i < n; ++i) {
-        m->qs[i] = m->q0[i] + s * m->kq[2][i];
-        m->ws[i] = m->w0[i] + s * m->stage[2].wdot[i];
+        qs[i] = q0[i] + s * k3q[i];
+        k4q[i] = w0[i] + s * k3w[i];
     }
-    memcpy(m->kq[3], m->ws, (size_t)n * sizeof(double));
-    st = ptd__evaluate(m, t + s, m->qs, m->ws, &m->stage[3], 0);
+    st = ptd__evaluate(m, t + s, qs, k4q, &m->stage[3], 0);
     if (st) return st;
     for (i = 0; i < n; ++i) {
-        m->q1[i] = m->q0[i] + h6 * (k1q[i] + 2.0 * m->kq[1][i] + 2.0 * m->kq[2][i] + m->kq[3][i]);
-        m->w1[i] = m->w0[i] + h6 * (k1w[i] + 2.0 * m->stage[1].wdot[i] + 2.0 * m->stage[2].wdot[i] + m->stage[3].wdot[i]);
+        m->q1[i] = q0[i] + h6 * (w0[i] + 2.0 * k2q[i] + 2.0 * k3q[i] + k4q[i]);
+        m->w1[i] = w0[i] + h6 * (k1w[i] + 2.0 * k2w[i] + 2.0 * k3w[i] + k4w[i]);
     }
     for (i = 0; i < ne; ++i)
-        m->e1[i] = m->e0[i] + h6 * (m->now.power[i] + 2.0 * m->stage[1].power[i] + 2.0 * m->stage[2].power[i] + m->stage[3].power[i]);
+        m->e1[i] = m->e[i] + h6 * (m->now.power[i] + 2.0 * m->stage[1].power[i] + 2.0 * m->stage[2].power[i] + m->stage[3].power[i]);
     for (i = 0; i < n; ++i)
-        if (!ptd__finite(m->w1[i]) || !ptd__finite(m->q1[i]))
+        if (!PTD_FINITE(m->w1[i]) || !PTD_FINITE(m->q1[i]))
             return ptd__fail(m, PTD_ERR_NONFINITE, "body '%s' speed became %g rad/s at t = %g s (non-finite input or unstable model)",
                              m->bodies[i].name, m->w1[i], t + s);
     return ptd__evaluate(m, t + s, m->q1, m->w1, &m->trial_end, 1);
@@ -260,12 +260,18 @@ static void swap_eval(ptd__eval *a, ptd__eval *b)
     *b = t;
 }
 
+static void swap_ptr(double **a, double **b)
+{
+    double *t = *a;
+    *a = *b;
+    *b = t;
+}
+
 static void accept_trial(ptd_model *m, double t_new)
 {
-    size_t nb = (size_t)m->n_bodies * sizeof(double);
-    memcpy(m->q, m->q1, nb);
-    memcpy(m->w, m->w1, nb);
-    memcpy(m->e, m->e1, (size_t)m->n_energy * sizeof(double));
+    swap_ptr(&m->q, &m->q1);
+    swap_ptr(&m->w, &m->w1);
+    swap_ptr(&m->e, &m->e1);
     swap_eval(&m->now, &m->trial_end);
     m->t = t_new;
 }
@@ -356,17 +362,14 @@ static int forced_transitions(ptd_model *m, double t, int *forced)
 /* One step of length s ending at target (exactly, when no event interrupts it). */
 static ptd_status take_step(ptd_model *m, double s, double target, long *events)
 {
-    size_t nb = (size_t)m->n_bodies * sizeof(double);
     int j, ng = 2 * m->n_switch, any = 0;
     double t0 = m->t, s_event;
     ptd_status st;
-    memcpy(m->q0, m->q, nb);
-    memcpy(m->w0, m->w, nb);
-    memcpy(m->e0, m->e, (size_t)m->n_energy * sizeof(double));
     st = rk4(m, t0, s);
     if (st) return st;
     if (ng > 0) {
-        ptd__guards(m, t0, m->w0, &m->now, m->g_lo);
+        /* the guards at the start are those at the end of the previous step unless modes changed */
+        if (!m->guards_valid) ptd__guards(m, t0, m->w, &m->now, m->g_lo);
         for (j = 0; j < ng; ++j) if (m->g_lo[j] < 0.0) m->g_lo[j] = 0.0; /* within tolerance at start */
         ptd__guards(m, t0 + s, m->w1, &m->trial_end, m->g_hi);
         /* A slip that other locks hold at zero (a redundant group) hovers at round-off: only a
@@ -379,8 +382,13 @@ static ptd_status take_step(ptd_model *m, double s, double target, long *events)
     if (!any) {
         accept_trial(m, target);
         m->n_steps++;
+        if (ng > 0) {
+            swap_ptr(&m->g_lo, &m->g_hi);
+            m->guards_valid = 1;
+        }
         return PTD_OK;
     }
+    m->guards_valid = 0;
     st = locate(m, t0, s, &s_event);
     if (st) return st;
     /* re-run the step to the located time: the trial buffers hold the last trial, not hi */
@@ -413,6 +421,14 @@ ptd_status ptd__advance(ptd_model *m, double t_end)
     long events = 0;
     ptd_status st;
     int at_knot;
+    if (m->inputs_changed) {
+        /* an external signal jumped between host steps: a time event at the current time */
+        int j;
+        m->inputs_changed = 0;
+        for (j = 0; j < m->n_switch; ++j) m->mode_save[j] = (int)m->elements[m->switch_element[j]].mode;
+        st = ptd__modes_consistent(m, 0, NULL, 1);
+        if (st) return st;
+    }
     for (;;) {
         double b, s, target;
         process_knots(m, &at_knot);

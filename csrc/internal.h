@@ -3,6 +3,7 @@
 #define PTDYN_INTERNAL_H
 
 #include <stddef.h>
+#include <float.h>
 #include "ptdyn.h"
 
 #define PTD_MSG_SIZE 512
@@ -137,13 +138,15 @@ struct ptd_model {
     int now_valid;
 
     /* RK4 workspace */
-    double *q0, *w0, *e0, *qs, *ws;
+    double *qs;                  /* stage angles */
     double *kq[4], *kw[4];
     ptd__eval stage[4];
     ptd__eval trial_end;
     double *q1, *w1, *e1;        /* result of a trial step */
     double *g_lo, *g_hi, *g_tmp; /* guards, two slots per switchable element */
     double *g_thr;               /* per slot: how far below zero a guard must be at a step end to count */
+    int inputs_changed;          /* the host set an input: re-evaluate and re-check modes before stepping */
+    int guards_valid;            /* g_lo holds the guards of the current state */
     int *g_cand;                 /* per slot: crossed at the full step (only these are located) */
     double *rhs;                 /* n + n_rows solver right-hand side */
     double *Q;                   /* generalized forces */
@@ -167,6 +170,7 @@ ptd_status ptd__fail(ptd_model *m, ptd_status code, const char *fmt, ...);
 void *ptd__alloc(ptd_model *m, size_t bytes);
 void ptd__free(ptd_model *m, void *p);
 int ptd__finite(double x);
+#define PTD_FINITE(x) ((x) == (x) && (x) <= DBL_MAX && (x) >= -DBL_MAX)
 const char *ptd__body_label(const ptd_model *m, int body);
 
 ptd_status ptd__new_element(ptd_model *m, ptd_element_kind kind, const char *name, ptd__element **out);

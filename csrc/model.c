@@ -237,8 +237,7 @@ void ptd_model_destroy(ptd_model *m)
     ptd__free(m, m->mask);
     ptd__free(m, m->q); ptd__free(m, m->w); ptd__free(m, m->e);
     free_eval(m, &m->now);
-    ptd__free(m, m->q0); ptd__free(m, m->w0); ptd__free(m, m->e0);
-    ptd__free(m, m->qs); ptd__free(m, m->ws);
+    ptd__free(m, m->qs);
     for (i = 0; i < 4; ++i) {
         ptd__free(m, m->kq[i]); ptd__free(m, m->kw[i]);
         free_eval(m, &m->stage[i]);
@@ -433,6 +432,7 @@ ptd_status ptd_model_set_input(ptd_model *m, ptd_id input, double value)
         return ptd__fail(m, PTD_ERR_ID, "ptd_model_set_input: %d is not an input id (1..%d)", (int)input, m->n_inputs);
     if (!ptd__finite(value))
         return ptd__fail(m, PTD_ERR_VALUE, "input '%s': value %g must be finite", m->inputs[input - 1].name, value);
+    if (m->inputs[input - 1].value != value) m->inputs_changed = 1;
     m->inputs[input - 1].value = value;
     return PTD_OK;
 }
