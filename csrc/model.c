@@ -653,7 +653,8 @@ ptd_status ptd_model_event_count(const ptd_model *m, long *out)
 {
     if (!m || !out) return PTD_ERR_ARGUMENT;
     *out = m->n_events;
-    return PTD_OK;
+    /* the count stays exact; the warning says the oldest entries can no longer be read */
+    return m->n_events > (long)m->def.event_log_capacity ? PTD_WARN_EVENT_LOG_WRAPPED : PTD_OK;
 }
 
 ptd_status ptd_model_get_event(const ptd_model *m, long index, ptd_event *out)

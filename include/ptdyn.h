@@ -414,9 +414,9 @@ typedef struct ptd_event {
     ptd_mode from;
     ptd_mode to;
 } ptd_event;
-/** Total number of events since finalize/reset (may exceed the log capacity). */
+/** Total number of events since finalize/reset; returns PTD_WARN_EVENT_LOG_WRAPPED when it exceeds the log capacity (older entries overwritten). */
 ptd_status ptd_model_event_count(const ptd_model *model, long *out_count);
-/** Event number index (0-based, of the total); PTD_WARN_EVENT_LOG_WRAPPED-style PTD_ERR_ID if no longer kept. */
+/** Event number index (0-based, of the total); PTD_ERR_ID if it does not exist or was overwritten. */
 ptd_status ptd_model_get_event(const ptd_model *model, long index, ptd_event *out);
 
 /* ------------------------------------------------------------------ lookup */

@@ -42,7 +42,7 @@ static void sine_torque_lock_and_overrun(void **state)
     }
     assert_true(worst_sign <= 1e-9);
     assert_true(min_speed >= -1e-10 * A / J);
-    OK(m, ptd_model_event_count(m, &n_ev));
+    assert_true(ptd_model_event_count(m, &n_ev) >= 0);
     for (i = 0; i < n_ev; ++i) {
         ptd_event ev;
         OK(m, ptd_model_get_event(m, i, &ev));
@@ -71,10 +71,42 @@ static void sine_torque_lock_and_overrun(void **state)
     ptd_model_destroy(m);
 }
 
+/* The event log is a ring buffer: the count stays exact, old entries report PTD_ERR_ID. */
+static void event_log_wraps(void **state)
+{
+    ptd_model_def d = ptd_default_model_def();
+    ptd_model *m = NULL;
+    ptd_id b, owc, src;
+    ptd_one_way_clutch_def od = ptd_default_one_way_clutch_def();
+    ptd_torque_source_def sd = ptd_default_torque_source_def();
+    ptd_event ev;
+    long n = 0;
+    (void)state;
+    d.event_log_capacity = 4;
+    assert_int_equal(ptd_model_create(&d, &m), PTD_OK);
+    b = body(m, "shaft", 0.5, 0.0);
+    od.a = b; od.b = PTD_GROUND;
+    OK(m, ptd_add_one_way_clutch(m, &od, &owc));
+    sd.body = b; sd.torque = ptd_signal_sine(-2.0, 10.0, 1.0, 0.0);
+    OK(m, ptd_add_torque_source(m, &sd, &src));
+    OK(m, ptd_model_finalize(m));
+    OK(m, ptd_model_advance(m, 5.0));
+    assert_int_equal(ptd_model_event_count(m, &n), PTD_WARN_EVENT_LOG_WRAPPED);
+    assert_int_equal(n, 10);
+    assert_int_equal(ptd_model_get_event(m, 0, &ev), PTD_ERR_ID);
+    assert_int_equal(ptd_model_get_event(m, 5, &ev), PTD_ERR_ID);
+    OK(m, ptd_model_get_event(m, 6, &ev));
+    OK(m, ptd_model_get_event(m, 9, &ev));
+    assert_int_equal(ev.to, PTD_MODE_LOCKED);
+    assert_int_equal(ptd_model_get_event(m, 10, &ev), PTD_ERR_ID);
+    ptd_model_destroy(m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(sine_torque_lock_and_overrun),
+        cmocka_unit_test(event_log_wraps),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
