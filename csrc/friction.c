@@ -79,6 +79,13 @@ static ptd_status add_friction(ptd_model *m, const ptd_clutch_def *def, ptd_id *
         if (!st && c->mu_table.x[0] < 0.0)
             st = ptd__fail(m, PTD_ERR_VALUE, "%s: slip speeds of the mu table must be >= 0 (first is %g)", owner, c->mu_table.x[0]);
     }
+    if (!st) {
+        /* mu_s < mu_k(0) has no consistent stick-slip solution: breakaway would re-stick at once */
+        double mu0 = c->mu_table.n > 0 ? ptd__table_eval(&c->mu_table, 0.0) : c->mu_kinetic;
+        if (c->mu_static < mu0)
+            st = ptd__fail(m, PTD_ERR_VALUE, "%s: mu_static = %g is below the kinetic coefficient at zero slip %g (static friction must be >= kinetic)",
+                           owner, c->mu_static, mu0);
+    }
     if (!st) st = ptd__signal_copy(m, owner, "force", &def->force, &c->force);
     el->user_initial_mode = def->initial_mode;
     el->mode = def->initial_mode;

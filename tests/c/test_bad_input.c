@@ -51,6 +51,9 @@ static void nan_parameters(void **state)
     y[1] = 5.0; t[1] = 0.0; /* not increasing */
     assert_int_equal(ptd_add_clutch(m, &cd, &id), PTD_ERR_VALUE);
     expect_message(m, "increase");
+    cd.force = ptd_signal_constant(100.0); cd.mu_static = 0.08; cd.mu_kinetic = 0.1;
+    assert_int_equal(ptd_add_clutch(m, &cd, &id), PTD_ERR_VALUE); /* static below kinetic */
+    expect_message(m, "mu_static");
     sd.name = "shaft"; sd.a = a; sd.b = b; sd.stiffness = -1.0;
     assert_int_equal(ptd_add_spring(m, &sd, &id), PTD_ERR_VALUE);
     expect_message(m, "shaft");
