@@ -1,0 +1,38 @@
+# ptdyn benchmarks.  `make -C bench run` (or `make bench` at the top) builds and runs everything
+# and writes results/latest.md.  Needs ../build/libptdyn.a (top-level `make`), SuiteSparse, Eigen,
+# and ../.venv (top-level `make deps-py`) for the Python baselines.
+SHELL    := /bin/bash
+TOP      := ..
+CC       ?= cc
+CXX      ?= c++
+PY       := $(TOP)/.venv/bin/python
+OUT      := build
+SS_INC   := /usr/include/suitesparse
+CFLAGS_B := -std=c99 -O2 -Wall -Wextra -I$(TOP)/include -I$(TOP)/csrc -I$(SS_INC)
+CXXFLAGS_B := -std=c++17 -O2 -DNDEBUG -Wall -I/usr/include/eigen3
+LIBS     := $(TOP)/build/libptdyn.a -lklu -lamd -lcolamd -lbtf -lsuitesparseconfig -lm
+
+.PHONY: build run clean
+build: $(OUT)/bench_ptdyn
+
+$(OUT)/bench_ptdyn.o: bench_ptdyn.c bench_eigen.h $(TOP)/include/ptdyn.h $(TOP)/csrc/ptdyn_bench.h
+	@mkdir -p $(OUT)
+	$(CC) $(CFLAGS_B) -c $< -o $@
+
+$(OUT)/bench_eigen.o: bench_eigen.cpp bench_eigen.h
+	@mkdir -p $(OUT)
+	$(CXX) $(CXXFLAGS_B) -c $< -o $@
+
+$(OUT)/bench_ptdyn: $(OUT)/bench_ptdyn.o $(OUT)/bench_eigen.o $(TOP)/build/libptdyn.a
+	$(CXX) $(OUT)/bench_ptdyn.o $(OUT)/bench_eigen.o $(LIBS) -o $@
+
+# The C program first (it writes the reference speeds the Python scripts compare against).
+run: build
+	@mkdir -p results
+	cd $(TOP) && bench/$(OUT)/bench_ptdyn --json bench/results/ptdyn.json
+	$(PY) numpy_at4.py --json results/numpy.json --ptdyn results/ptdyn.json
+	$(PY) scipy_at4.py --json results/scipy.json --ptdyn results/ptdyn.json
+	$(PY) report.py --dir results --out results/latest.md
+
+clean:
+	rm -rf $(OUT)
