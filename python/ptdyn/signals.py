@@ -1,0 +1,158 @@
+"""Time-dependent inputs (``ptd_signal``): constant, table, step, ramp, sine, external.
+
+A signal is a small immutable Python value; it becomes a C ``ptd_signal`` only for the duration
+of the ``Model.add_*`` call that uses it (the core copies table arrays).  Wherever a signal is
+expected a plain number means ``constant(number)``.
+"""
+import numbers
+
+import numpy as np
+
+from ._ffi import ffi, lib
+
+
+def as_doubles(values, keep):
+    """A contiguous float64 copy of ``values`` as a ``double *`` kept alive by ``keep``.
+
+    Returns ``(pointer, n)``.  ``keep`` is a list owned by the caller that must outlive the C
+    call reading the pointer.
+    """
+    arr = np.ascontiguousarray(np.asarray(values, dtype=np.float64).ravel())
+    if arr.size == 0:
+        return ffi.NULL, 0
+    keep.append(arr)
+    buf = ffi.from_buffer("double[]", arr)
+    keep.append(buf)
+    return buf, int(arr.size)
+
+
+class Signal(object):
+    """Base class of signals; use the factory functions of this module."""
+    __slots__ = ()
+
+    def _to_c(self, model, keep):
+        raise NotImplementedError
+
+    def __repr__(self):
+        return "%s(%s)" % (type(self).__name__.lower(),
+                           ", ".join(repr(getattr(self, k)) for k in self.__slots__))
+
+    def __eq__(self, other):
+        return type(self) is type(other) and all(
+            np.array_equal(getattr(self, k), getattr(other, k)) for k in self.__slots__)
+
+    __hash__ = None
+
+
+class Constant(Signal):
+    __slots__ = ("value",)
+
+    def __init__(self, value):
+        self.value = float(value)
+
+    def _to_c(self, model, keep):
+        return lib.ptd_signal_constant(self.value)
+
+
+class Table(Signal):
+    __slots__ = ("times", "values")
+
+    def __init__(self, times, values):
+        t = np.array(times, dtype=np.float64).ravel()
+        v = np.array(values, dtype=np.float64).ravel()
+        if t.size != v.size:
+            raise ValueError("table: %d times but %d values (they must pair up)" % (t.size, v.size))
+        t.setflags(write=False)
+        v.setflags(write=False)
+        self.times = t
+        self.values = v
+
+    def _to_c(self, model, keep):
+        tp, n = as_doubles(self.times, keep)
+        vp, _ = as_doubles(self.values, keep)
+        return lib.ptd_signal_table(n, tp, vp)
+
+
+class Step(Signal):
+    __slots__ = ("t0", "before", "after")
+
+    def __init__(self, t0, before, after):
+        self.t0, self.before, self.after = float(t0), float(before), float(after)
+
+    def _to_c(self, model, keep):
+        return lib.ptd_signal_step(self.t0, self.before, self.after)
+
+
+class Ramp(Signal):
+    __slots__ = ("t0", "t1", "start", "end")
+
+    def __init__(self, t0, t1, start, end):
+        self.t0, self.t1, self.start, self.end = float(t0), float(t1), float(start), float(end)
+
+    def _to_c(self, model, keep):
+        return lib.ptd_signal_ramp(self.t0, self.t1, self.start, self.end)
+
+
+class Sine(Signal):
+    __slots__ = ("offset", "amplitude", "frequency_hz", "phase")
+
+    def __init__(self, offset, amplitude, frequency_hz, phase):
+        self.offset, self.amplitude = float(offset), float(amplitude)
+        self.frequency_hz, self.phase = float(frequency_hz), float(phase)
+
+    def _to_c(self, model, keep):
+        return lib.ptd_signal_sine(self.offset, self.amplitude, self.frequency_hz, self.phase)
+
+
+class External(Signal):
+    __slots__ = ("input",)
+
+    def __init__(self, input):
+        self.input = input
+
+    def _to_c(self, model, keep):
+        return lib.ptd_signal_external(model._input_id(self.input))
+
+
+def constant(value):
+    """A constant signal (units of the quantity it drives)."""
+    return Constant(value)
+
+
+def table(times, values):
+    """Piecewise linear in t through (times [s], values), held constant outside.
+
+    ``times`` strictly increasing (checked by the core); equal lengths (checked here).
+    """
+    return Table(times, values)
+
+
+def step(t0, before, after):
+    """``before`` until t0 [s], ``after`` from t0 on."""
+    return Step(t0, before, after)
+
+
+def ramp(t0, t1, start, end):
+    """``start`` until t0 [s], linear to ``end`` at t1 [s], held after."""
+    return Ramp(t0, t1, start, end)
+
+
+def sine(offset=0.0, amplitude=0.0, frequency_hz=0.0, phase=0.0):
+    """offset + amplitude * sin(2 pi frequency_hz t + phase); frequency [Hz], phase [rad]."""
+    return Sine(offset, amplitude, frequency_hz, phase)
+
+
+def external(input):
+    """The value of an external input (an ``Input`` handle, its name or its id), set by the host
+    with ``Model.set_input`` before each step."""
+    return External(input)
+
+
+def as_signal(x):
+    """A Signal from a Signal or a plain number (constant)."""
+    if isinstance(x, Signal):
+        return x
+    if isinstance(x, numbers.Real) or (isinstance(x, np.ndarray) and x.ndim == 0):
+        return Constant(x)
+    raise TypeError("expected a number or a ptdyn signal (constant, table, step, ramp, sine, "
+                    "external), got %r" % (x,))
