@@ -26,6 +26,11 @@ def status_name(code):
     return status_string(code).split(":", 1)[0]
 
 
+def _status_text(code):
+    """The description part of the status string, e.g. ``'invalid parameter value'``."""
+    return status_string(code).split(":", 1)[-1].strip()
+
+
 class PtdError(Exception):
     """A ptdyn call returned an error status (< 0).
 
@@ -37,7 +42,7 @@ class PtdError(Exception):
     def __init__(self, code, message):
         self.code = int(code)
         self.status_name = status_name(code)
-        self.message = message or status_string(code)
+        self.message = message or _status_text(code)
         super().__init__("%s: %s" % (self.status_name, self.message))
 
     def __reduce__(self):
@@ -50,7 +55,7 @@ class PtdWarning(UserWarning):
     def __init__(self, code, message):
         self.code = int(code)
         self.status_name = status_name(code)
-        self.message = message or status_string(code)
+        self.message = message or _status_text(code)
         super().__init__("%s: %s" % (self.status_name, self.message))
 
 

@@ -137,6 +137,23 @@ def _model_def(options):
     return d
 
 
+def _create_culprit(d, st):
+    """Name the option that ptd_model_create rejected (there is no model to hold a message):
+    retry with each non-default field alone."""
+    default = lib.ptd_default_model_def()
+    out = ffi.new("ptd_model **")
+    for key in _MODEL_DEF_FIELDS:
+        value = getattr(d, key)
+        if value == getattr(default, key):
+            continue
+        probe = ffi.new("ptd_model_def *", default)
+        setattr(probe, key, value)
+        if lib.ptd_model_create(probe, out) < 0:
+            return "option %s = %r rejected (%s)" % (key, value, status_string(st))
+        lib.ptd_model_destroy(out[0])
+    return status_string(st)
+
+
 # ------------------------------------------------------------------ the model
 
 class Model(object):
@@ -170,7 +187,7 @@ class Model(object):
         if st < 0:
             if out[0] != ffi.NULL:
                 lib.ptd_model_destroy(out[0])
-            raise PtdError(st, "ptd_model_create: " + status_string(st))
+            raise PtdError(st, "ptd_model_create: " + _create_culprit(d, st))
         self._adopt(out[0])
 
     def _adopt(self, ptr):
@@ -658,7 +675,11 @@ class Model(object):
         out with a PtdWarning (PTD_WARN_EVENT_LOG_WRAPPED).
         """
         m = self._ptr()
-        n = self.event_count
+        cnt = ffi.new("long *")
+        st = lib.ptd_model_event_count(m, cnt)
+        if st < 0:                      # a wrapped log (> 0) is reported below, with numbers
+            self._check(st)
+        n = int(cnt[0])
         ev = ffi.new("ptd_event *")
         names = {}
         out, lost = [], 0
