@@ -78,6 +78,34 @@ $(BUILD)/tests/%: tests/c/%.c $(TEST_SUPPORT) $(wildcard tests/c/*.h) $(BUILD)/l
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_TEST) $< $(TEST_SUPPORT) $(BUILD)/libptdyn.a -lcmocka $(LDLIBS_CORE) -o $@
 
+# Modelica shim (csrc/modelica, outside the core build).  MODELICA_INC is where
+# ModelicaUtilities.h is found: the test stub by default (its declarations are those of the
+# Modelica Standard Library header), or a Modelica tool's include folder.
+MODELICA_STUB := tests/c/modelica_stub
+MODELICA_INC  ?= $(MODELICA_STUB)
+MODELICA_SRC  := csrc/modelica/ptdyn_modelica.c
+MODELICA_DEPS := $(MODELICA_SRC) include/ptdyn_modelica.h include/ptdyn.h $(MODELICA_INC)/ModelicaUtilities.h
+
+$(BUILD)/obj/modelica/ptdyn_modelica.o: $(MODELICA_DEPS) | $(BUILD)/.deps-apt
+	@mkdir -p $(dir $@)
+	$(CC) $(CORE_WARN) $(OPT) -fPIC -Iinclude -I$(MODELICA_INC) -c $< -o $@
+
+$(BUILD)/libptdyn_modelica.a: $(BUILD)/obj/modelica/ptdyn_modelica.o
+	ar rcs $@ $^
+
+# Libraries for the Library annotation of modelica/PtDyn (Resources/Library/linux64, not in git).
+.PHONY: modelica
+modelica: $(BUILD)/libptdyn_modelica.a $(BUILD)/libptdyn.a
+	@mkdir -p modelica/PtDyn/Resources/Library/linux64
+	cp $^ modelica/PtDyn/Resources/Library/linux64/
+
+# Explicit rule: takes precedence over the pattern rule above for this one test.
+$(BUILD)/tests/test_modelica: tests/c/test_modelica.c $(MODELICA_SRC) include/ptdyn_modelica.h \
+		$(wildcard $(MODELICA_STUB)/*) $(BUILD)/libptdyn.a
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_TEST) -I$(MODELICA_STUB) $< $(MODELICA_SRC) $(MODELICA_STUB)/ModelicaUtilities.c \
+		$(BUILD)/libptdyn.a -lcmocka $(LDLIBS_CORE) -o $@
+
 test: deps all test-c test-py
 
 test-c: $(TEST_BIN)
