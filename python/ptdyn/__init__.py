@@ -21,12 +21,12 @@ The library is found through the environment variable PTDYN_LIBRARY, else
 from ._ffi import LIBRARY_PATH, HEADER_PATH, ffi, lib
 from .errors import PtdError, PtdWarning, Status, status_string, status_name
 from .model import (GROUND, Body, BodyState, Element, ElementState, Event, Input, Kind, Mode,
-                    Model)
+                    Model, mode_string)
 from .result import Result
 from .signals import Signal, constant, external, ramp, sine, step, table
 
 __all__ = [
     "GROUND", "Body", "BodyState", "Element", "ElementState", "Event", "Input", "Kind", "Mode",
     "Model", "PtdError", "PtdWarning", "Result", "Signal", "Status", "constant", "external",
-    "ramp", "sine", "status_name", "status_string", "step", "table",
+    "mode_string", "ramp", "sine", "status_name", "status_string", "step", "table",
 ]

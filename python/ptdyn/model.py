@@ -42,6 +42,11 @@ _MODE_WORDS = {
 }
 
 
+def mode_string(mode):
+    """The core's name of a mode: 'slip-', 'stuck', 'slip+', 'open', 'none', 'auto'."""
+    return _str(lib.ptd_mode_string(int(mode)))
+
+
 def _mode(x):
     """A ptd_mode from a Mode, an int code or a word ('stuck', 'slip+', 'slip-', 'open',
     'locked', 'free', 'auto')."""
@@ -622,6 +627,13 @@ class Model(object):
         out = ffi.new("ptd_element_state *")
         self._check(lib.ptd_element_get_state(self._ptr(), self._element_id(element), out))
         return ElementState(out.torque, Mode(out.mode), out.slip, out.capacity, out.energy)
+
+    def mode_name(self, element, mode):
+        """A mode as the element's kind names it (as the command line does): 'locked' / 'free'
+        for one-way clutches, else ``mode_string(mode)``."""
+        if self.element(element).kind == Kind.ONE_WAY_CLUTCH and mode in (Mode.LOCKED, Mode.FREE):
+            return "locked" if mode == Mode.LOCKED else "free"
+        return mode_string(mode)
 
     def torque_on(self, element, body):
         """Torque [N*m] that an element applies on one of its bodies now."""

@@ -532,3 +532,21 @@ def test_accessors():
         with pytest.raises(PtdError) as ei:
             m.element_state(0)
         assert ei.value.code == lib.PTD_ERR_ID
+
+
+def test_example_script(tmp_path):
+    out = tmp_path / "ex.csv"
+    p = subprocess.run([sys.executable, "-X", "faulthandler", str(ROOT / "examples" / "shift_from_python.py"),
+                        "--csv", str(out)], check=True, capture_output=True, text=True)
+    assert "owc  locked -> free" in p.stdout
+    assert re.search(r"c1r2 speed at t = 2.5 s: 165\.9\d* rad/s", p.stdout), p.stdout
+    header, data = read_csv(out)
+    assert header[0] == "t" and data.shape == (2501, len(header))
+
+
+def test_mode_names():
+    with build_at4_in_python() as m:
+        assert m.mode_name("owc", ptdyn.Mode.LOCKED) == "locked"
+        assert m.mode_name("owc", 2) == "free"
+        assert m.mode_name("b2", ptdyn.Mode.SLIP_NEGATIVE) == "slip-"
+        assert ptdyn.mode_string(ptdyn.Mode.STUCK) == "stuck"
