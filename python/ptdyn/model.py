@@ -173,6 +173,7 @@ class Model(object):
     Lifecycle: ``add_*`` -> ``finalize()`` -> ``step`` / ``advance`` / ``run`` -> ``reset()``;
     ``close()`` (or ``with Model() as m:``) frees the C model; closing twice is harmless.
     Every error status raises ``PtdError``; a warning status issues a ``PtdWarning``.
+    A Model is not thread-safe; models are independent, so use one per thread.
     SI units throughout: rad, rad/s, rad/s^2, N*m, kg*m^2, N, m, s, J.
     """
 
@@ -720,6 +721,8 @@ class Model(object):
         Finalizes first if needed.  Row 0 is the current state; then, as the command line does,
         ``advance(t0 + j * output_dt)`` for j = 1, 2, ... (times not accumulated), the last row
         exactly at t_end.  The integration is all C; only the output loop is Python.
+        If an advance fails, the PtdError raised carries ``.partial``: the Result of the rows
+        computed before it (the model then needs ``reset()``).
         """
         from .result import Result
         if not (isinstance(output_dt, numbers.Real) and math.isfinite(output_dt) and output_dt > 0):

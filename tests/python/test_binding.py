@@ -550,3 +550,22 @@ def test_mode_names():
         assert m.mode_name("owc", 2) == "free"
         assert m.mode_name("b2", ptdyn.Mode.SLIP_NEGATIVE) == "slip-"
         assert ptdyn.mode_string(ptdyn.Mode.STUCK) == "stuck"
+
+
+def test_run_error_keeps_partial_result_and_reset_recovers():
+    # a one-way clutch freeing and locking twice per 0.2 s; allow only 3 events per host step
+    with ptdyn.Model(max_events_per_step=3) as m:
+        r = m.add_body("r", inertia=1.0)
+        m.add_one_way_clutch("owc", r, "ground")
+        m.add_torque_source("t", r, ptdyn.sine(-2.0, 10.0, 5.0, 0.0))
+        with pytest.raises(PtdError) as ei:
+            m.run(2.0, 0.5)
+        assert ei.value.code == lib.PTD_ERR_EVENTS and "owc" in ei.value.message
+        part = ei.value.partial
+        assert len(part) == 1 and part.t[0] == 0.0      # the row before the failing advance
+        with pytest.raises(PtdError) as ei:
+            m.step(0.1)                                 # failed state: only reset helps
+        assert ei.value.code == lib.PTD_ERR_PHASE
+        m.reset()
+        res = m.run(2.0, 0.05)
+        assert len(res.events) == 20
