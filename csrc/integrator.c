@@ -238,8 +238,9 @@ static ptd_status rk4(ptd_model *m, double t, double s)
         qs[i] = q0[i] + s * k3q[i];
         k4q[i] = w0[i] + s * k3w[i];
     }
+    m->eval_left = (t + s == m->left_time);
     st = ptd__evaluate(m, t + s, qs, k4q, &m->stage[3], 0);
-    if (st) return st;
+    if (st) { m->eval_left = 0; return st; }
     for (i = 0; i < n; ++i) {
         m->q1[i] = q0[i] + h6 * (w0[i] + 2.0 * k2q[i] + 2.0 * k3q[i] + k4q[i]);
         m->w1[i] = w0[i] + h6 * (k1w[i] + 2.0 * k2w[i] + 2.0 * k3w[i] + k4w[i]);
@@ -247,10 +248,16 @@ static ptd_status rk4(ptd_model *m, double t, double s)
     for (i = 0; i < ne; ++i)
         m->e1[i] = m->e[i] + h6 * (m->now.power[i] + 2.0 * m->stage[1].power[i] + 2.0 * m->stage[2].power[i] + m->stage[3].power[i]);
     for (i = 0; i < n; ++i)
-        if (!PTD_FINITE(m->w1[i]) || !PTD_FINITE(m->q1[i]))
+        if (!PTD_FINITE(m->w1[i]) || !PTD_FINITE(m->q1[i])) {
+            m->eval_left = 0;
             return ptd__fail(m, PTD_ERR_NONFINITE, "body '%s' speed became %g rad/s at t = %g s (non-finite input or unstable model)",
                              m->bodies[i].name, m->w1[i], t + s);
-    return ptd__evaluate(m, t + s, m->q1, m->w1, &m->trial_end, 1);
+        }
+    /* the end evaluation keeps the left limit for the guards; at a knot the state is
+     * re-evaluated from the right before the next step (process_knots) */
+    st = ptd__evaluate(m, t + s, m->q1, m->w1, &m->trial_end, 1);
+    m->eval_left = 0;
+    return st;
 }
 
 static void swap_eval(ptd__eval *a, ptd__eval *b)
@@ -371,7 +378,9 @@ static ptd_status take_step(ptd_model *m, double s, double target, long *events)
         /* the guards at the start are those at the end of the previous step unless modes changed */
         if (!m->guards_valid) ptd__guards(m, t0, m->w, &m->now, m->g_lo);
         for (j = 0; j < ng; ++j) if (m->g_lo[j] < 0.0) m->g_lo[j] = 0.0; /* within tolerance at start */
+        m->eval_left = (t0 + s == m->left_time);
         ptd__guards(m, t0 + s, m->w1, &m->trial_end, m->g_hi);
+        m->eval_left = 0;
         /* A slip that other locks hold at zero (a redundant group) hovers at round-off: only a
          * crossing beyond the threshold is an event; the root itself is then located on g = 0. */
         for (j = 0; j < ng; ++j) {
@@ -432,10 +441,11 @@ ptd_status ptd__advance(ptd_model *m, double t_end)
     for (;;) {
         double b, s, target;
         process_knots(m, &at_knot);
-        if (at_knot && m->n_switch > 0) {
+        if (at_knot) {
+            /* a time event: inputs may jump here, so evaluate from the right and re-check modes */
             int j;
             for (j = 0; j < m->n_switch; ++j) m->mode_save[j] = (int)m->elements[m->switch_element[j]].mode;
-            st = ptd__modes_consistent(m, 0, NULL, 1);
+            st = m->n_switch > 0 ? ptd__modes_consistent(m, 0, NULL, 1) : ptd__refresh(m);
             if (st) return st;
         }
         if (m->t >= t_end - eps_time(t_end)) {
@@ -443,7 +453,11 @@ ptd_status ptd__advance(ptd_model *m, double t_end)
             return PTD_OK;
         }
         b = t_end;
-        if (m->knot_next < m->n_knots && m->knots[m->knot_next] < b) b = m->knots[m->knot_next];
+        m->left_time = -DBL_MAX;
+        if (m->knot_next < m->n_knots && m->knots[m->knot_next] <= b) {
+            b = m->knots[m->knot_next];
+            m->left_time = b;
+        }
         if (b - m->t <= h * (1.0 + 1e-9)) {
             s = b - m->t;
             target = b;

@@ -145,6 +145,8 @@ struct ptd_model {
     double *q1, *w1, *e1;        /* result of a trial step */
     double *g_lo, *g_hi, *g_tmp; /* guards, two slots per switchable element */
     double *g_thr;               /* per slot: how far below zero a guard must be at a step end to count */
+    double left_time;            /* a step ending on a knot: its last stage and end guards see signals' left limits here */
+    int eval_left;               /* evaluating at left_time from the left now */
     int inputs_changed;          /* the host set an input: re-evaluate and re-check modes before stepping */
     int guards_valid;            /* g_lo holds the guards of the current state */
     int *g_cand;                 /* per slot: crossed at the full step (only these are located) */

@@ -175,7 +175,11 @@ double ptd__signal_eval(const ptd_model *m, ptd__signal *s, double t)
     switch (s->kind) {
     case PTD_SIGNAL_CONSTANT: return s->value;
     case PTD_SIGNAL_TABLE: return ptd__table_eval(&s->table, t);
-    case PTD_SIGNAL_STEP: return t < s->t0 ? s->value : s->value_end;
+    case PTD_SIGNAL_STEP:
+        /* right-continuous, except in the last stage of a step that ends on the switch time:
+         * that stage belongs to the interval before the jump */
+        if (t == s->t0 && m->eval_left && t == m->left_time) return s->value;
+        return t < s->t0 ? s->value : s->value_end;
     case PTD_SIGNAL_RAMP:
         if (t <= s->t0) return s->value;
         if (t >= s->t1) return s->value_end;

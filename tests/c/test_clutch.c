@@ -149,6 +149,45 @@ static void engagement_at_table_knot(void **state)
     ptd_model_destroy(m);
 }
 
+/* A torque step at t0 inside the run: the step that ends on t0 sees the value before the jump
+ * in all its stages, the next one the value after, so w is exact: w(t) = T (t - t0) / J. */
+static void step_signal_is_exact(void **state)
+{
+    ptd_model *m = new_model(1e-2);
+    ptd_id b = body(m, "b", 2.0, 0.0), src, br;
+    ptd_torque_source_def sd = ptd_default_torque_source_def();
+    ptd_clutch_def bd = ptd_default_brake_def();
+    ptd_body_state bs;
+    ptd_event ev;
+    (void)state;
+    sd.body = b; sd.torque = ptd_signal_step(0.0537, 0.0, 3.0);
+    OK(m, ptd_add_torque_source(m, &sd, &src));
+    /* a brake whose force steps to zero at 0.2 s: it releases exactly there, not a tolerance early */
+    bd.a = b; bd.faces = 1; bd.r_eff = 0.1; bd.mu_static = 0.5; bd.mu_kinetic = 0.5;
+    bd.force = ptd_signal_step(0.2, 0.0, 0.0);
+    OK(m, ptd_add_brake(m, &bd, &br));
+    OK(m, ptd_model_finalize(m));
+    OK(m, ptd_model_advance(m, 0.1));
+    OK(m, ptd_body_get_state(m, b, &bs));
+    assert_true(rel_err(bs.speed, 3.0 * (0.1 - 0.0537) / 2.0) < 1e-13);
+    ptd_model_destroy(m);
+
+    m = new_model(1e-2);
+    b = body(m, "b", 2.0, 0.0);
+    sd.body = b; sd.torque = ptd_signal_constant(3.0);
+    OK(m, ptd_add_torque_source(m, &sd, &src));
+    bd.a = b; bd.force = ptd_signal_step(0.2037, 1000.0, 0.0); bd.initial_mode = PTD_MODE_STUCK;
+    OK(m, ptd_add_brake(m, &bd, &br));
+    OK(m, ptd_model_finalize(m));
+    OK(m, ptd_model_advance(m, 0.3));
+    assert_int_equal(last_event_of(m, br, &ev, 0), br);
+    assert_true(ev.time == 0.2037);
+    assert_int_equal(ev.to, PTD_MODE_OPEN);
+    OK(m, ptd_body_get_state(m, b, &bs));
+    assert_true(rel_err(bs.speed, 3.0 * (0.3 - 0.2037) / 2.0) < 1e-13);
+    ptd_model_destroy(m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -156,6 +195,7 @@ int main(void)
         cmocka_unit_test(lock_up_with_host_steps),
         cmocka_unit_test(breakaway_under_ramp),
         cmocka_unit_test(engagement_at_table_knot),
+        cmocka_unit_test(step_signal_is_exact),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

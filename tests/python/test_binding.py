@@ -488,9 +488,6 @@ def test_signals_closed_form():
     assert res.dof.tolist() == [3] * len(res)
 
 
-@pytest.mark.xfail(reason="core: the RK4 step that ends on a step signal's t0 evaluates its last "
-                          "stage with the value after the jump (error h/6 * jump); see the "
-                          "binding report", strict=False)
 def test_step_signal_closed_form():
     """A torque step of 1 N m at t0 = 0.05 s on 1 kg m^2: w(0.1 s) = 0.05 rad/s exactly."""
     with ptdyn.Model(max_step=1e-2) as m:
