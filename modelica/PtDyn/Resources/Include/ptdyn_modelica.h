@@ -1,0 +1,1 @@
+../../../../include/ptdyn_modelica.h
