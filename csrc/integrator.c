@@ -549,7 +549,7 @@ ptd_status ptd_model_advance(ptd_model *m, double t_end)
     if (!ptd__finite(t_end) || t_end < m->t)
         return ptd__fail(m, PTD_ERR_VALUE, "ptd_model_advance: t_end = %g s must be finite and >= the current time %g s", t_end, m->t);
     st = ptd__advance(m, t_end);
-    if (st) m->now_valid = 0;
+    if (st < 0) m->now_valid = 0; /* an error leaves the state undefined; warnings do not */
     return st;
 }
 
@@ -560,6 +560,6 @@ ptd_status ptd_model_step(ptd_model *m, double dt)
     if (!ptd__finite(dt) || dt < 0.0)
         return ptd__fail(m, PTD_ERR_VALUE, "ptd_model_step: dt = %g s must be finite and >= 0", dt);
     st = ptd__advance(m, m->t + dt);
-    if (st) m->now_valid = 0;
+    if (st < 0) m->now_valid = 0;
     return st;
 }

@@ -629,6 +629,21 @@ ptd_status ptd_model_get_speeds(const ptd_model *m, double *out, int n) { return
 ptd_status ptd_model_get_angles(const ptd_model *m, double *out, int n) { return m ? copy_vec(m, m->q, out, n) : PTD_ERR_ARGUMENT; }
 ptd_status ptd_model_get_accelerations(const ptd_model *m, double *out, int n) { return m ? copy_vec(m, m->now.wdot, out, n) : PTD_ERR_ARGUMENT; }
 
+ptd_status ptd_model_get_torques(const ptd_model *m, double *out, int n)
+{
+    ptd_status st = check_run(m);
+    int i;
+    if (st) return st;
+    if (!out || n < m->n_elements)
+        return ptd__fail((ptd_model *)m, PTD_ERR_ARGUMENT, "output array needs %d entries, got %d", m->n_elements, n);
+    for (i = 0; i < m->n_elements; ++i) {
+        ptd_element_state es;
+        ptd_element_get_state(m, i + 1, &es);
+        out[i] = es.torque;
+    }
+    return PTD_OK;
+}
+
 ptd_status ptd_model_constraint_residual(const ptd_model *m, double *out)
 {
     ptd_status st = check_run(m);
@@ -711,6 +726,25 @@ int ptd_element_has_mode(const ptd_model *m, ptd_id element)
     int k = ptd_element_get_kind(m, element);
     return k == PTD_CLUTCH || k == PTD_BRAKE || k == PTD_ONE_WAY_CLUTCH;
 }
+
+ptd_status ptd_body_get_inertia(const ptd_model *m, ptd_id body, double *out)
+{
+    if (!m || !out) return PTD_ERR_ARGUMENT;
+    if (body < 1 || body > m->n_bodies)
+        return ptd__fail((ptd_model *)m, PTD_ERR_ID, "ptd_body_get_inertia: %d is not a body id (1..%d)", (int)body, m->n_bodies);
+    *out = m->bodies[body - 1].inertia;
+    return PTD_OK;
+}
+
+int ptd_model_input_count(const ptd_model *m) { return m ? m->n_inputs : 0; }
+
+const char *ptd_input_name(const ptd_model *m, ptd_id input)
+{
+    if (!m || input < 1 || input > m->n_inputs) return NULL;
+    return m->inputs[input - 1].name;
+}
+
+int ptd_model_is_finalized(const ptd_model *m) { return m ? m->finalized : 0; }
 
 ptd_status ptd_model_find_body(const ptd_model *m, const char *name, ptd_id *out)
 {

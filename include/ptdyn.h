@@ -404,6 +404,8 @@ ptd_status ptd_model_get_speeds(const ptd_model *model, double *out, int n);
 ptd_status ptd_model_get_angles(const ptd_model *model, double *out, int n);
 /** Copy all body accelerations [rad/s^2] into out (n = n_bodies entries). */
 ptd_status ptd_model_get_accelerations(const ptd_model *model, double *out, int n);
+/** Copy every element's torque tau [N*m] (as ptd_element_get_state) into out (n = n_elements entries, index id-1). */
+ptd_status ptd_model_get_torques(const ptd_model *model, double *out, int n);
 /** Largest constraint residual |A_S w| over the active rows [rad/s]. */
 ptd_status ptd_model_constraint_residual(const ptd_model *model, double *out);
 
@@ -433,6 +435,14 @@ const char *ptd_element_name(const ptd_model *model, ptd_id element);
 int ptd_element_get_kind(const ptd_model *model, ptd_id element);
 /** Whether an element has modes (clutch, brake, one-way clutch). */
 int ptd_element_has_mode(const ptd_model *model, ptd_id element);
+/** Inertia of a body as given [kg*m^2] (a vehicle on it adds mass*radius^2 in the equations). */
+ptd_status ptd_body_get_inertia(const ptd_model *model, ptd_id body, double *out_inertia);
+/** Number of external inputs. */
+int ptd_model_input_count(const ptd_model *model);
+/** Name of an input (owned by the model), or NULL for a bad id. */
+const char *ptd_input_name(const ptd_model *model, ptd_id input);
+/** Nonzero once ptd_model_finalize has succeeded. */
+int ptd_model_is_finalized(const ptd_model *model);
 /** Body id by name. */
 ptd_status ptd_model_find_body(const ptd_model *model, const char *name, ptd_id *out_id);
 /** Element id by name. */

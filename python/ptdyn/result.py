@@ -44,14 +44,12 @@ class Result(object):
         tau, slip = np.empty((k, ne)), np.empty((k, nm))
         mode = np.empty((k, nm), dtype=np.int32)
         dof = np.empty(k, dtype=np.int32)
-        bufs = [ffi.from_buffer(x, require_writable=True) for x in (phi, w, a)]
-        p_phi, p_w, p_a = [ffi.cast("double *", b) for b in bufs]
+        bufs = [ffi.from_buffer(x, require_writable=True) for x in (phi, w, a, tau)]
+        p_phi, p_w, p_a, p_tau = [ffi.cast("double *", b) for b in bufs]
         es = ffi.new("ptd_element_state *")
         tp = ffi.new("double *")
         dp = ffi.new("int *")
         chk = model._check
-        elems = range(1, ne + 1)
-        mode_pos = {e: j for j, e in enumerate(mode_ids)}
         rows = 0
         try:
             for r, target in enumerate(times):
@@ -63,15 +61,11 @@ class Result(object):
                 chk(lib.ptd_model_get_accelerations(m, p_a + r * nb, nb))
                 chk(lib.ptd_model_get_dof(m, dp))
                 t[r], dof[r] = tp[0], dp[0]
-                row = []
-                for e in elems:
+                chk(lib.ptd_model_get_torques(m, p_tau + r * ne, ne))
+                for j, e in enumerate(mode_ids):
                     chk(lib.ptd_element_get_state(m, e, es))
-                    row.append(es.torque)
-                    j = mode_pos.get(e)
-                    if j is not None:
-                        mode[r, j] = es.mode
-                        slip[r, j] = es.slip
-                tau[r] = row
+                    mode[r, j] = es.mode
+                    slip[r, j] = es.slip
                 rows = r + 1
         except PtdError as err:
             # keep what was computed: the rows up to the failure

@@ -115,6 +115,15 @@ static void vehicle_road_load_and_standstill(void **state)
     assert_true(rel_err(es.torque, r * (m_v * g * fr + 0.5 * rho * cda * v * v)) < 1e-12);
     OK(m, ptd_body_get_state(m, w, &bs));
     assert_true(rel_err(bs.acceleration, -es.torque / (J + m_v * r * r)) < 1e-12); /* m r^2 added */
+    {
+        double inertia, torques[1];
+        OK(m, ptd_body_get_inertia(m, w, &inertia));
+        assert_true(inertia == J); /* as given */
+        OK(m, ptd_model_get_torques(m, torques, 1));
+        assert_true(torques[0] == es.torque);
+        assert_int_equal(ptd_model_get_torques(m, torques, 0), PTD_ERR_ARGUMENT);
+        assert_true(ptd_model_is_finalized(m));
+    }
     ptd_model_destroy(m);
 
     /* at rest on a level road with no drive: it stays at rest (no backward creep) */
