@@ -249,44 +249,53 @@ static void json_vec(const char *key, const double *v, int n)
     fprintf(J, "]");
 }
 
-static void bench_at4_case(int solver, int ph, int reps, int *first)
+/* One at4 phase with every stage solver; the repeats are interleaved (rep 0 of every solver, then
+ * rep 1, ...) so that a load change on the machine hits all solvers alike and the ratios stay fair. */
+static void bench_at4_phase(int ph, int reps, int *first)
 {
-    ptd_model *m = load_at4(H, solver == S_KLU ? 0 : 64);
-    solver_slot slot;
-    double t[MAXREPS], w[16];
-    counters c0, c1, d;
-    int r, dim = 0;
-    const int *Ap, *Ai;
-    const double *Ax;
-    solver_attach(m, &slot, solver);
-    at4_nb = ptd_model_body_count(m);
-    for (r = -1; r < reps; ++r) { /* r = -1: warm-up, untimed */
-        double a, b;
-        CHECK(m, ptd_model_reset(m));
-        CHECK(m, ptd_model_advance(m, phases[ph].t0));
-        if (ptd_bench_current_matrix(m, &dim, &Ap, &Ai, &Ax) != 0) dim = -1;
-        snap(m, &c0);
-        a = now_ns();
-        CHECK(m, ptd_model_advance(m, phases[ph].t1));
-        b = now_ns();
-        snap(m, &c1);
-        d = diff(&c0, &c1);
-        if (r >= 0) t[r] = (b - a) / (double)d.steps;
+    ptd_model *m[S_COUNT];
+    solver_slot slot[S_COUNT];
+    double t[S_COUNT][MAXREPS], w[16];
+    counters d[S_COUNT];
+    int r, s, dim[S_COUNT];
+    for (s = 0; s < S_COUNT; ++s) {
+        m[s] = load_at4(H, s == S_KLU ? 0 : 64);
+        solver_attach(m[s], &slot[s], s);
     }
-    speeds(m, w, at4_nb);
-    if (solver == S_OPERATOR) memcpy(ref_end_speeds[ph], w, sizeof w);
-    fprintf(J, "%s    {\"phase\": \"%s\", \"phase_label\": \"%s\", \"solver\": \"%s\", \"solver_label\": \"%s\", \"dim_at_start\": %d, \"reps\": %d, ",
-            *first ? "" : ",\n", phases[ph].key, phases[ph].label, solver_key[solver], solver_label[solver], dim, reps);
-    *first = 0;
-    json_stats("ns_per_step", summarize(t, reps));
-    fprintf(J, ", \"max_speed_diff_vs_ptdyn\": %.3g, \"window\": {", max_abs_diff(w, ref_end_speeds[ph], at4_nb));
-    json_counters(&d);
-    fprintf(J, "}}");
-    fprintf(stderr, "  at4 %-8s %-15s median %9.1f ns/step  (min %.1f, max %.1f)  steps %ld solve %ld op %ld factor %ld\n",
-            phases[ph].key, solver_key[solver], summarize(t, reps).med, summarize(t, reps).min, summarize(t, reps).max,
-            d.steps, d.solve, d.op, d.factor);
-    solver_detach(m, &slot);
-    ptd_model_destroy(m);
+    at4_nb = ptd_model_body_count(m[0]);
+    for (r = -1; r < reps; ++r) /* r = -1: warm-up, untimed */
+        for (s = 0; s < S_COUNT; ++s) {
+            counters c0, c1;
+            const int *Ap, *Ai;
+            const double *Ax;
+            double a, b;
+            CHECK(m[s], ptd_model_reset(m[s]));
+            CHECK(m[s], ptd_model_advance(m[s], phases[ph].t0));
+            if (ptd_bench_current_matrix(m[s], &dim[s], &Ap, &Ai, &Ax) != 0) dim[s] = -1;
+            snap(m[s], &c0);
+            a = now_ns();
+            CHECK(m[s], ptd_model_advance(m[s], phases[ph].t1));
+            b = now_ns();
+            snap(m[s], &c1);
+            d[s] = diff(&c0, &c1);
+            if (r >= 0) t[s][r] = (b - a) / (double)d[s].steps;
+        }
+    for (s = 0; s < S_COUNT; ++s) {
+        stats st = summarize(t[s], reps);
+        speeds(m[s], w, at4_nb);
+        if (s == S_OPERATOR) memcpy(ref_end_speeds[ph], w, sizeof w);
+        fprintf(J, "%s    {\"phase\": \"%s\", \"phase_label\": \"%s\", \"solver\": \"%s\", \"solver_label\": \"%s\", \"dim_at_start\": %d, \"reps\": %d, ",
+                *first ? "" : ",\n", phases[ph].key, phases[ph].label, solver_key[s], solver_label[s], dim[s], reps);
+        *first = 0;
+        json_stats("ns_per_step", st);
+        fprintf(J, ", \"max_speed_diff_vs_ptdyn\": %.3g, \"window\": {", max_abs_diff(w, ref_end_speeds[ph], at4_nb));
+        json_counters(&d[s]);
+        fprintf(J, "}}");
+        fprintf(stderr, "  at4 %-8s %-15s median %9.1f ns/step  (min %.1f, max %.1f)  steps %ld solve %ld op %ld factor %ld\n",
+                phases[ph].key, solver_key[s], st.med, st.min, st.max, d[s].steps, d[s].solve, d[s].op, d[s].factor);
+        solver_detach(m[s], &slot[s]);
+        ptd_model_destroy(m[s]);
+    }
 }
 
 /* Whole shift on a fresh model each repeat: every active set is new (cold cache). */
@@ -350,8 +359,35 @@ static void at4_reference(void)
     fprintf(J, ", ");
     json_vec("speeds_t25_h2.5e-5", w2, at4_nb);
     fprintf(J, ", \"self_error_h1e-4\": %.3g, \"time_h2.5e-5_ms\": %.3f", max_abs_diff(w1, w2, at4_nb), tr * 1e-6);
-    fprintf(J, "},\n");
     ptd_model_destroy(m);
+    /* accuracy / cost trade-off of the fixed step: whole shift at larger h (warm cache, 7 repeats) */
+    {
+        static const double hs[] = {1e-4, 2e-4, 5e-4, 1e-3, 2e-3};
+        int k, r;
+        fprintf(J, ", \"h_sweep\": [");
+        for (k = 0; k < 5; ++k) {
+            double t[MAXREPS], w[16];
+            ptd_model_info inf;
+            stats st;
+            m = load_at4(hs[k], 64);
+            for (r = -1; r < 7; ++r) {
+                CHECK(m, ptd_model_reset(m));
+                a = now_ns();
+                CHECK(m, ptd_model_advance(m, 2.5));
+                b = now_ns();
+                if (r >= 0) t[r] = b - a;
+            }
+            st = summarize(t, 7);
+            info(m, &inf);
+            speeds(m, w, at4_nb);
+            fprintf(J, "%s{\"h\": %g, \"run_ns_median\": %.6g, \"run_ns_min\": %.6g, \"steps\": %ld, \"max_speed_err_vs_h2.5e-5\": %.3g}",
+                    k ? ", " : "", hs[k], st.med, st.min, inf.n_steps, max_abs_diff(w, w2, at4_nb));
+            fprintf(stderr, "  at4 whole shift h=%g: %.3f ms, %ld steps, error %.3g rad/s\n", hs[k], st.med * 1e-6, inf.n_steps, max_abs_diff(w, w2, at4_nb));
+            ptd_model_destroy(m);
+        }
+        fprintf(J, "]");
+    }
+    fprintf(J, "},\n");
 }
 
 /* ------------------------------------------------------------------ event cost */
@@ -644,17 +680,30 @@ static void cpu_model(char *out, size_t n)
     fclose(f);
 }
 
-static int profile_loop(double seconds)
+static const char *loadavg(char *buf, size_t n)
+{
+    FILE *f = fopen("/proc/loadavg", "r");
+    buf[0] = '\0';
+    if (f) {
+        if (!fgets(buf, (int)n, f)) buf[0] = '\0';
+        fclose(f);
+    }
+    buf[strcspn(buf, "\n")] = '\0';
+    return buf;
+}
+
+static int profile_loop(double seconds, double ta, double tb)
 {
     ptd_model *m = load_at4(H, 64);
     double t0 = now_ns();
     long runs = 0;
     while (now_ns() - t0 < seconds * 1e9) {
         CHECK(m, ptd_model_reset(m));
-        CHECK(m, ptd_model_advance(m, 0.45));
+        CHECK(m, ptd_model_advance(m, ta));
+        CHECK(m, ptd_model_advance(m, tb));
         runs++;
     }
-    fprintf(stderr, "%ld runs of the 1st-gear phase\n", runs);
+    fprintf(stderr, "%ld runs of t in [%g, %g] s\n", runs, ta, tb);
     ptd_model_destroy(m);
     return 0;
 }
@@ -663,7 +712,8 @@ int main(int argc, char **argv)
 {
     const char *json_path = "results/ptdyn.json";
     char self[1024], cpu[256], buf[2048];
-    int i, s, p, first, quick = 0, reps = REPS;
+    int i, p, first, quick = 0, reps = REPS;
+    const char *only = NULL; /* development: run one section (at4, events, chain, crossover); JSON is partial */
     static const int chain_n[] = {10, 100, 1000, 10000, 100000};
     static const int cross_n[] = {4, 6, 8, 10, 12, 14, 16, 20, 24, 28, 32, 36, 40, 48};
     ssize_t len;
@@ -671,10 +721,12 @@ int main(int argc, char **argv)
     install_counting_allocators();
     for (i = 1; i < argc; ++i) {
         if (!strcmp(argv[i], "--chain") && i + 2 < argc) return chain_child(atoi(argv[i + 1]), atoi(argv[i + 2]));
-        if (!strcmp(argv[i], "--profile") && i + 1 < argc) return profile_loop(atof(argv[i + 1]));
+        if (!strcmp(argv[i], "--profile") && i + 1 < argc) /* --profile SECONDS [T0 T1]: loop an at4 phase */
+            return profile_loop(atof(argv[i + 1]), i + 3 < argc ? atof(argv[i + 2]) : 0.0, i + 3 < argc ? atof(argv[i + 3]) : 0.45);
         if (!strcmp(argv[i], "--json") && i + 1 < argc) json_path = argv[++i];
         else if (!strcmp(argv[i], "--model") && i + 1 < argc) at4_path = argv[++i];
         else if (!strcmp(argv[i], "--quick")) quick = 1;
+        else if (!strcmp(argv[i], "--only") && i + 1 < argc) only = argv[++i];
     }
     if (quick) reps = 7;
     len = readlink("/proc/self/exe", self, sizeof self - 1);
@@ -683,17 +735,19 @@ int main(int argc, char **argv)
     J = fopen(json_path, "w");
     if (!J) { perror(json_path); return 1; }
     cpu_model(cpu, sizeof cpu);
-    fprintf(J, "{\n  \"cpu\": \"%s\", \"reps\": %d, \"h\": %g,\n", cpu, reps, H);
+    fprintf(J, "{\n  \"cpu\": \"%s\", \"reps\": %d, \"h\": %g, \"loadavg_start\": \"%s\",\n", cpu, reps, H, loadavg(buf, sizeof buf));
 
+    if (only && strcmp(only, "at4") != 0) goto events;
     fprintf(stderr, "at4 phases (%d repeats + 1 warm-up each)\n", reps);
     fprintf(J, "  \"at4\": [\n");
     first = 1;
-    for (p = 0; p < N_PHASES; ++p)
-        for (s = 0; s < S_COUNT; ++s) bench_at4_case(s, p, reps, &first);
+    for (p = 0; p < N_PHASES; ++p) bench_at4_phase(p, reps, &first);
     fprintf(J, "\n  ],\n");
     bench_at4_cold(reps);
     at4_reference();
 
+events:
+    if (only && strcmp(only, "events") != 0) goto chain;
     fprintf(stderr, "event cost\n");
     fprintf(J, "  \"events\": [\n");
     first = 1;
@@ -707,6 +761,8 @@ int main(int argc, char **argv)
     bench_event("at4_b2_lockup", "at4: brake b2 lock-up (slip- -> stuck)", f_at4, 2, 0, reps, &first);
     fprintf(J, "\n  ],\n");
 
+chain:
+    if (only && strcmp(only, "chain") != 0) goto crossover;
     fprintf(stderr, "chain scaling\n");
     fprintf(J, "  \"chain\": [\n");
     for (i = 0; i < (int)(sizeof chain_n / sizeof chain_n[0]); ++i) {
@@ -718,6 +774,8 @@ int main(int argc, char **argv)
     }
     fprintf(J, "\n  ],\n");
 
+crossover:
+    if (only && strcmp(only, "crossover") != 0) goto done;
     fprintf(stderr, "dense operator crossover (chain, small N)\n");
     fprintf(J, "  \"crossover\": [\n");
     for (i = 0; i < (int)(sizeof cross_n / sizeof cross_n[0]); ++i) {
@@ -730,7 +788,9 @@ int main(int argc, char **argv)
                 i ? ",\n" : "", cross_n[i], dim, klu[0], klu[1], klu[2], op[0], op[1], op[2], d1.solve, d2.op);
         fprintf(stderr, "  N=%-3d dim %-3d klu_solve %8.1f ns/step   operator %8.1f ns/step\n", cross_n[i], dim, klu[0], op[0]);
     }
-    fprintf(J, "\n  ]\n}\n");
+    fprintf(J, "\n  ],\n");
+done:
+    fprintf(J, "  \"loadavg_end\": \"%s\"\n}\n", loadavg(buf, sizeof buf));
     fclose(J);
     return 0;
 }

@@ -1,0 +1,334 @@
+"""Collect the JSON of bench_ptdyn, numpy_at4.py and scipy_at4.py and write results/latest.md:
+tables with ratios (ptdyn / each baseline, all from the same run), the targets met or missed, and
+the profile notes (bench/profile.md, written by hand after a perf / callgrind session)."""
+import argparse
+import datetime
+import json
+import math
+import os
+import platform
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+PHASE_ORDER = ["gear1", "inertia", "gear2", "shift"]
+BASELINES = ["eigen_dense", "eigen_sparselu", "klu_refactor", "klu_full"]
+
+
+def load(path):
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except (OSError, ValueError) as exc:
+        print("report.py: cannot read %s: %s" % (path, exc), file=sys.stderr)
+        return None
+
+
+def ns(x):
+    if x is None:
+        return "n/a"
+    if x >= 1e9:
+        return "%.3f s" % (x * 1e-9)
+    if x >= 1e6:
+        return "%.3f ms" % (x * 1e-6)
+    if x >= 1e4:
+        return "%.2f µs" % (x * 1e-3)
+    return "%.0f ns" % x
+
+
+def mmm(d, prefix):
+    return "%s [%s, %s]" % (ns(d[prefix + "_median"]), ns(d[prefix + "_min"]), ns(d[prefix + "_max"]))
+
+
+def fit_exponent(points):
+    xs = [math.log(n) for n, _ in points]
+    ys = [math.log(t) for _, t in points]
+    mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
+    return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sum((x - mx) ** 2 for x in xs)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--dir", default="results")
+    ap.add_argument("--out", default="results/latest.md")
+    args = ap.parse_args()
+    P = load(os.path.join(args.dir, "ptdyn.json"))
+    NP = load(os.path.join(args.dir, "numpy.json"))
+    SP = load(os.path.join(args.dir, "scipy.json"))
+    if P is None:
+        sys.exit(1)
+    L = []
+    w = L.append
+    at4 = {(c["phase"], c["solver"]): c for c in P["at4"]}
+    labels = {c["solver"]: c["solver_label"] for c in P["at4"]}
+    plabels = {c["phase"]: c["phase_label"] for c in P["at4"]}
+    targets = []
+
+    w("# ptdyn step-cost benchmarks — latest run")
+    w("")
+    w("- date: %s" % datetime.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M:%S %Z"))
+    w("- CPU: %s (%d logical CPUs), %s" % (P["cpu"], os.cpu_count() or 0, platform.platform()))
+    w("- load average at start / end of the C benchmark: `%s` / `%s` (other jobs on the machine make "
+      "figures noisy; ratios are robust because the solvers are interleaved repeat by repeat)"
+      % (P.get("loadavg_start", "?"), P.get("loadavg_end", "?")))
+    w("- command: `make bench` (= `make deps all` then `make -C bench run`)")
+    w("- every C figure: median [min, max] over %d repeats after one untimed warm-up; ns per RK4 step = "
+      "elapsed / (n_steps difference); h = %g s; clock_gettime(CLOCK_MONOTONIC)" % (P["reps"], P["h"]))
+    w("- baselines run the *same model and the same RK4 steps*; only the stage solve is replaced "
+      "(ptd_bench_set_solver). Python: %s, numpy %s, scipy %s"
+      % (platform.python_version(), NP.get("numpy") if NP else "?", SP.get("scipy") if SP else "?"))
+    w("")
+
+    # ------------------------------------------------------------ summary ratio table
+    w("## Summary: ptdyn / baseline (same run)")
+    w("")
+    w("ptdyn = the default build (dense precomputed operator for the at4 system, dim 16–17 <= 64). "
+      "Ratio < 1 means ptdyn is faster; speed-up = baseline / ptdyn.")
+    w("")
+    w("| case | baseline | baseline | ptdyn | ptdyn / baseline | speed-up | ptdyn klu_solve path / baseline |")
+    w("|---|---|---|---|---|---|---|")
+    for ph in PHASE_ORDER:
+        p = at4.get((ph, "ptdyn"))
+        pk = at4.get((ph, "ptdyn_klu"))
+        for b in BASELINES:
+            c = at4.get((ph, b))
+            if not (p and c):
+                continue
+            r = p["ns_per_step_median"] / c["ns_per_step_median"]
+            rk = pk["ns_per_step_median"] / c["ns_per_step_median"]
+            w("| at4 %s, ns/step | %s | %s | %s | %.4f | %.1f× | %.4f |"
+              % (ph, labels[b].split(":")[0], ns(c["ns_per_step_median"]), ns(p["ns_per_step_median"]), r, 1 / r, rk))
+    if NP:
+        p = at4[("gear1", "ptdyn")]
+        pk = at4[("gear1", "ptdyn_klu")]
+        r = p["ns_per_step_median"] / NP["ns_per_step_median"]
+        w("| at4 gear1, ns/step | baseline 5 (numpy.linalg.solve per stage) | %s | %s | %.5f | %.0f× | %.5f |"
+          % (ns(NP["ns_per_step_median"]), ns(p["ns_per_step_median"]), r, 1 / r,
+             pk["ns_per_step_median"] / NP["ns_per_step_median"]))
+    sp_specified = sp_matched = None
+    ptd_shift_run = None
+    sweep = P["at4_reference"].get("h_sweep", [])
+    if SP:
+        p = at4[("shift", "ptdyn")]
+        ptd_shift_run = p["ns_per_step_median"] * p["window"]["steps"]
+        pk = at4[("shift", "ptdyn_klu")]
+        ptdk_run = pk["ns_per_step_median"] * pk["window"]["steps"]
+        self_err = P["at4_reference"]["self_error_h1e-4"]
+        for run in SP["runs"]:
+            r = ptd_shift_run / run["run_ns_median"]
+            w("| at4 whole shift, run time (ptdyn h = 1e-4, error %.2g rad/s) | baseline 4 (scipy DOP853 rtol %g, error %.2g rad/s) | %s | %s | %.4f | %.1f× | %.4f |"
+              % (self_err, run["rtol"], run["max_speed_diff_vs_ptdyn_h2.5e-5"], ns(run["run_ns_median"]),
+                 ns(ptd_shift_run), r, 1 / r, ptdk_run / run["run_ns_median"]))
+            if sp_specified is None:
+                sp_specified = run
+            if sp_matched is None and run["max_speed_diff_vs_ptdyn_h2.5e-5"] <= self_err:
+                sp_matched = run
+        # ptdyn at the largest h whose error is at most scipy's (specified rtol)
+        best = None
+        for s in sweep:
+            if s["max_speed_err_vs_h2.5e-5"] <= sp_specified["max_speed_diff_vs_ptdyn_h2.5e-5"]:
+                best = s
+        if best:
+            r = best["run_ns_median"] / sp_specified["run_ns_median"]
+            w("| at4 whole shift, run time at equal error (ptdyn h = %g, error %.2g rad/s) | baseline 4 (scipy DOP853 rtol %g, error %.2g rad/s) | %s | %s | %.4f | %.1f× | — |"
+              % (best["h"], best["max_speed_err_vs_h2.5e-5"], sp_specified["rtol"],
+                 sp_specified["max_speed_diff_vs_ptdyn_h2.5e-5"], ns(sp_specified["run_ns_median"]),
+                 ns(best["run_ns_median"]), r, 1 / r))
+    w("")
+    w("Errors are max |w − w_ref| over the ten body speeds at t = 2.5 s [rad/s], w_ref = ptdyn at h = 2.5e-5 s.")
+    w("")
+
+    # ------------------------------------------------------------ at4 detail
+    w("## at4 reference model (models/at4_shift12.ptd), ns per RK4 step")
+    w("")
+    w("| phase | solver | ns/step median [min, max] | steps | klu_analyze | klu_factor | klu_solve | operator | ptdyn allocs | SuiteSparse allocs | max Δw vs ptdyn |")
+    w("|---|---|---|---|---|---|---|---|---|---|---|")
+    for ph in PHASE_ORDER:
+        for s in ["ptdyn", "ptdyn_klu"] + BASELINES:
+            c = at4.get((ph, s))
+            if not c:
+                continue
+            d = c["window"]
+            w("| %s | %s | %s | %d | %d | %d | %d | %d | %d | %d | %.1g |"
+              % (plabels[ph], labels[s], mmm(c, "ns_per_step"), d["steps"], d["klu_analyze"], d["klu_factor"],
+                 d["klu_solve"], d["operator"], d["ptd_alloc"], d["ss_alloc"], c["max_speed_diff_vs_ptdyn"]))
+    cold = P.get("at4_shift_cold")
+    if cold:
+        d = cold["window"]
+        w("| whole shift, **cold** (fresh model each repeat: 2 new active sets analysed + factored inside the window) | ptdyn | %s | %d | %d | %d | %d | %d | %d | %d | — |"
+          % (mmm(cold, "ns_per_step"), d["steps"], d["klu_analyze"], d["klu_factor"], d["klu_solve"], d["operator"],
+             d["ptd_alloc"], d["ss_alloc"]))
+    w("")
+    w("Counters are those of the last timed repeat (klu_solve counts the calls of the stage solver, i.e. also "
+      "the replaced baseline solves). Baseline 3a caches klu_analyze per pattern and calls klu_factor + "
+      "klu_solve (+ klu_free_numeric) per stage; 3b calls klu_analyze + klu_factor + klu_solve per stage. "
+      "Baseline 1 copies the CSC matrix to dense only when the active set changes and runs "
+      "PartialPivLU::compute + solve per stage; baseline 2 runs SparseLU::analyzePattern per pattern and "
+      "factorize + solve per stage (COLAMD). Max Δw: end speeds of the window against ptdyn's (same steps, "
+      "so this is the round-off of the different solvers).")
+    w("")
+    if NP:
+        w("Baseline 5 (bench/numpy_at4.py): own augmented matrix (dim %d), RK4 h = 1e-4 over the 1st-gear phase, "
+          "%d steps, numpy.linalg.solve per stage: %s per step; end speeds agree with ptdyn to %.2g rad/s."
+          % (NP["dim"], NP["steps"], mmm(NP, "ns_per_step"), NP.get("max_speed_diff_vs_ptdyn_t045", float("nan"))))
+        w("")
+    if SP:
+        w("Baseline 4 (bench/scipy_at4.py → tests/newtonian/at4_newton.py simulate_solve_ivp), whole shift t in [0, 2.5] s:")
+        w("")
+        w("| rtol = atol | run time median [min, max] | RHS evaluations | max Δw vs ptdyn h=1e-4 | max Δw vs ptdyn h=2.5e-5 | max Δ event time vs ptdyn |")
+        w("|---|---|---|---|---|---|")
+        for run in SP["runs"]:
+            w("| %g | %s | %d | %.2g | %.2g | %.2g s |"
+              % (run["rtol"], mmm(run, "run_ns"), run["rhs_evaluations"], run["max_speed_diff_vs_ptdyn_h1e-4"],
+                 run["max_speed_diff_vs_ptdyn_h2.5e-5"], run.get("max_event_time_diff_s", float("nan"))))
+        w("")
+        w("ptdyn whole shift (RK4, 4 RHS evaluations per step, warm cache) against the step size:")
+        w("")
+        w("| h [s] | steps | run time median [min] | max Δw vs ptdyn h=2.5e-5 |")
+        w("|---|---|---|---|")
+        for s in sweep:
+            w("| %g | %d | %s [%s] | %.2g |" % (s["h"], s["steps"], ns(s["run_ns_median"]), ns(s["run_ns_min"]),
+                                                s["max_speed_err_vs_h2.5e-5"]))
+        w("")
+
+    # ------------------------------------------------------------ events
+    w("## Event cost (located and applied)")
+    w("")
+    w("event cost = time of the `ptd_model_step(h)` call that contains the event − (accepted steps in it) × "
+      "(plain step time, measured over the %d steps just before, same model). The step is split at the event, "
+      "so 2 accepted steps are subtracted; what remains is location (regula falsi trials, each one RK4 step), "
+      "the consistent-mode iteration, the projection and, when cold, klu_analyze + klu_factor (+ dense operator). "
+      "cold = fresh model, the new active set is seen for the first time; warm = after ptd_model_reset, "
+      "factorizations cached." % 100)
+    w("")
+    w("| event | cache | event cost median [min, max] | raw step | plain step | klu_analyze | klu_factor | ptdyn allocs | SuiteSparse allocs |")
+    w("|---|---|---|---|---|---|---|---|---|")
+    worst_warm = 0.0
+    for e in P.get("events", []):
+        d = e["event_step"]
+        w("| %s (t = %.10f s) | %s | %s | %s | %s | %d | %d | %d | %d |"
+          % (e["label"], e["t_event"], e["cache"], mmm(e, "event_ns"), ns(e["raw_step_ns_median"]),
+             ns(e["plain_step_ns_median"]), d["klu_analyze"], d["klu_factor"], d["ptd_alloc"], d["ss_alloc"]))
+        if e["cache"] == "warm":
+            worst_warm = max(worst_warm, e["event_ns_median"])
+    w("")
+
+    # ------------------------------------------------------------ chain
+    ch = P.get("chain", [])
+    if ch:
+        w("## Scaling: chain of N bodies (gears and clutches alternately; 2/3 of the clutches stuck, 1/3 slipping)")
+        w("")
+        w("Built with the C API (bench_ptdyn.c make_chain), each N in its own process (peak RSS = VmHWM after "
+          "finalize and 10 steps, minus VmHWM before building). Timed window event-free (checked: 0 events).")
+        w("")
+        w("| N | dim | ns/step median [min, max] | ns/step/body | steps × reps | klu_solve | allocs in window | peak RSS | bytes/body | build (ptd_add_*) | finalize |")
+        w("|---|---|---|---|---|---|---|---|---|---|---|")
+        for c in ch:
+            m = c["memory"]
+            d = c["window"]
+            w("| %d | %d | %s | %.1f | %d × %d | %d | %d + %d | %.1f MB | %.0f | %.3g s | %.3g s |"
+              % (c["n"], c["dim"], mmm(c, "ns_per_step"), c["ns_per_step_per_body"], d["steps"], c["reps"],
+                 d["klu_solve"], d["ptd_alloc"], d["ss_alloc"], m["hwm_kb"] / 1024.0, m["bytes_per_body"],
+                 c["build_s"], c["finalize_s"]))
+        pts = [(c["n"], c["ns_per_step_median"]) for c in ch if c["n"] >= 100]
+        expo = fit_exponent(pts) if len(pts) >= 2 else float("nan")
+        w("")
+        w("Fitted exponent of ns/step against N (least squares in log-log, N = 100 … 100 000): **%.3f**." % expo)
+        w("")
+    else:
+        expo = None
+
+    # ------------------------------------------------------------ crossover
+    cr = P.get("crossover", [])
+    rec = None
+    if cr:
+        w("## Dense operator vs klu_solve (chain, small N) — choosing dense_operator_max_dim")
+        w("")
+        w("| N | dim | klu_solve ns/step median [min, max] | operator ns/step median [min, max] | operator / klu |")
+        w("|---|---|---|---|---|")
+        for c in cr:
+            w("| %d | %d | %s [%s, %s] | %s [%s, %s] | %.2f |"
+              % (c["n"], c["dim"], ns(c["klu_ns"]), ns(c["klu_min"]), ns(c["klu_max"]), ns(c["op_ns"]),
+                 ns(c["op_min"]), ns(c["op_max"]), c["op_ns"] / c["klu_ns"]))
+        # crossover: first dim from which the operator is slower at every larger dim (min times: least noise)
+        faster = [c["op_min"] < c["klu_min"] for c in cr]
+        idx = len(cr)
+        for i in range(len(cr) - 1, -1, -1):
+            if faster[i]:
+                break
+            idx = i
+        if idx < len(cr):
+            last_fast = cr[idx - 1]["dim"] if idx > 0 else 0
+            rec = last_fast
+            w("")
+            w("Crossover (by the min times): the operator is faster up to dim %d and slower from dim %d on "
+              "(N = %d). at4 (dim 16–17): operator %s vs klu_solve %s per step in 1st gear."
+              % (last_fast, cr[idx]["dim"], cr[idx]["n"], ns(at4[("gear1", "ptdyn")]["ns_per_step_median"]),
+                 ns(at4[("gear1", "ptdyn_klu")]["ns_per_step_median"])))
+        else:
+            rec = cr[-1]["dim"]
+            w("")
+            w("The operator was faster at every measured size (up to dim %d)." % rec)
+        w("")
+
+    # ------------------------------------------------------------ targets
+    w("## Targets")
+    w("")
+    g1 = at4[("gear1", "ptdyn")]["ns_per_step_median"]
+    dense = at4[("gear1", "eigen_dense")]["ns_per_step_median"]
+    kluf = at4[("gear1", "klu_refactor")]["ns_per_step_median"]
+
+    def tgt(name, ok, figure):
+        w("- %s **%s** — %s" % ("✅" if ok else "❌", name, figure))
+    tgt("at4 1st gear ≤ 1.0 µs per RK4 step (median)", g1 <= 1000, "%s per step" % ns(g1))
+    tgt("stretch: at4 ≤ 0.3 µs per step", g1 <= 300, "%s per step" % ns(g1))
+    tgt("≥ 20× faster per step than dense Eigen (PartialPivLU per stage), 1st gear", dense / g1 >= 20,
+        "%.1f× (%s vs %s); other phases: %s" % (dense / g1, ns(dense), ns(g1), ", ".join(
+            "%s %.1f×" % (ph, at4[(ph, "eigen_dense")]["ns_per_step_median"] / at4[(ph, "ptdyn")]["ns_per_step_median"])
+            for ph in PHASE_ORDER[1:])))
+    tgt("≥ 5× faster than KLU factor per stage (baseline 3a), 1st gear", kluf / g1 >= 5,
+        "%.1f× (%s vs %s); 3b (analyze+factor per stage): %.1f×" % (
+            kluf / g1, ns(kluf), ns(g1), at4[("gear1", "klu_full")]["ns_per_step_median"] / g1))
+    if SP and ptd_shift_run:
+        run = sp_matched or sp_specified
+        tgt("≥ 1000× faster than scipy for the whole shift at matched accuracy", run["run_ns_median"] / ptd_shift_run >= 1000,
+            "%.1f× at h = 1e-4 vs rtol %g (%s vs %s; scipy error %.2g vs ptdyn %.2g rad/s); %.1f× vs the specified rtol %g "
+            "(scipy error %.2g: less accurate than ptdyn)" % (
+                run["run_ns_median"] / ptd_shift_run, run["rtol"], ns(run["run_ns_median"]), ns(ptd_shift_run),
+                run["max_speed_diff_vs_ptdyn_h2.5e-5"], P["at4_reference"]["self_error_h1e-4"],
+                sp_specified["run_ns_median"] / ptd_shift_run, sp_specified["rtol"],
+                sp_specified["max_speed_diff_vs_ptdyn_h2.5e-5"]))
+    if P.get("events"):
+        tgt("event (locate + mode iteration + factorization from a warm cache) ≤ 20 µs", worst_warm <= 20000,
+            "worst warm median %s; cold: %s" % (ns(worst_warm), ", ".join(
+                "%s %s" % (e["case"], ns(e["event_ns_median"])) for e in P["events"] if e["cache"] == "cold")))
+    if expo is not None:
+        tgt("scaling: ns/step linear in N (fitted exponent ≤ 1.1, N = 100 … 100 000)", expo <= 1.1,
+            "exponent %.3f; ns/step/body %s" % (expo, ", ".join("N=%d: %.0f" % (c["n"], c["ns_per_step_per_body"]) for c in ch)))
+    if rec is not None:
+        w("- **recommended dense_operator_max_dim**: see the crossover table — measured crossover at dim ≈ %d in this run; "
+          "see the profile notes for the recommendation." % rec)
+    w("")
+
+    notes = os.path.join(HERE, "profile.md")
+    if os.path.exists(notes):
+        with open(notes) as f:
+            w(f.read().rstrip())
+        w("")
+
+    text = "\n".join(L) + "\n"
+    with open(args.out, "w") as f:
+        f.write(text)
+    # the summary table and the targets to the terminal
+    out, keep = [], False
+    for line in L:
+        if line.startswith("## "):
+            keep = line.startswith("## Summary") or line.startswith("## Targets")
+        if keep:
+            out.append(line)
+    print("\n".join(out))
+    print("\nwritten: %s" % args.out)
+
+
+if __name__ == "__main__":
+    main()
