@@ -250,25 +250,28 @@ def main():
             w("| %d | %d | %s [%s, %s] | %s [%s, %s] | %.2f |"
               % (c["n"], c["dim"], ns(c["klu_ns"]), ns(c["klu_min"]), ns(c["klu_max"]), ns(c["op_ns"]),
                  ns(c["op_min"]), ns(c["op_max"]), c["op_ns"] / c["klu_ns"]))
-        # crossover: first dim from which the operator is slower at every larger dim (min times: least noise)
+        # by the min times (least disturbed by other load): the operator wins at every dim up to
+        # `prefix`; it loses at every dim from `all_slow` on; in between the two are within noise.
         faster = [c["op_min"] < c["klu_min"] for c in cr]
-        idx = len(cr)
+        prefix = 0
+        for c, f in zip(cr, faster):
+            if not f:
+                break
+            prefix = c["dim"]
+        all_slow = None
         for i in range(len(cr) - 1, -1, -1):
             if faster[i]:
                 break
-            idx = i
-        if idx < len(cr):
-            last_fast = cr[idx - 1]["dim"] if idx > 0 else 0
-            rec = last_fast
-            w("")
-            w("Crossover (by the min times): the operator is faster up to dim %d and slower from dim %d on "
-              "(N = %d). at4 (dim 16–17): operator %s vs klu_solve %s per step in 1st gear."
-              % (last_fast, cr[idx]["dim"], cr[idx]["n"], ns(at4[("gear1", "ptdyn")]["ns_per_step_median"]),
-                 ns(at4[("gear1", "ptdyn_klu")]["ns_per_step_median"])))
-        else:
-            rec = cr[-1]["dim"]
-            w("")
-            w("The operator was faster at every measured size (up to dim %d)." % rec)
+            all_slow = cr[i]["dim"]
+        rec = max(8, 8 * (prefix // 8))
+        w("")
+        w("By the min times: the operator is faster at every dim up to **%d**, %s. at4 (dim 16–17) in 1st "
+          "gear: operator %s vs klu_solve %s per step. Suggested dense_operator_max_dim = %d (the largest "
+          "multiple of 8 inside the always-faster range; between the two bounds the paths are within noise, "
+          "and a lower bound keeps the cold-event cost of forming G, n extra klu_solves, small)."
+          % (prefix, ("slower at every dim from **%d** on" % all_slow) if all_slow else "faster at every measured size",
+             ns(at4[("gear1", "ptdyn")]["ns_per_step_median"]), ns(at4[("gear1", "ptdyn_klu")]["ns_per_step_median"]),
+             rec))
         w("")
 
     # ------------------------------------------------------------ targets
@@ -306,8 +309,7 @@ def main():
         tgt("scaling: ns/step linear in N (fitted exponent ≤ 1.1, N = 100 … 100 000)", expo <= 1.1,
             "exponent %.3f; ns/step/body %s" % (expo, ", ".join("N=%d: %.0f" % (c["n"], c["ns_per_step_per_body"]) for c in ch)))
     if rec is not None:
-        w("- **recommended dense_operator_max_dim**: see the crossover table — measured crossover at dim ≈ %d in this run; "
-          "see the profile notes for the recommendation." % rec)
+        w("- **dense_operator_max_dim** from this run's crossover: %d (see the crossover section)" % rec)
     w("")
 
     notes = os.path.join(HERE, "profile.md")
