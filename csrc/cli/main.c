@@ -14,6 +14,7 @@
 
 #define MSG_SIZE 1024
 #define MAX_OUT_TERMS 8
+#define MAX_OUTPUT_ROWS 1e9     /* output rows of one simulate run (also bounds the loop counter) */
 
 static const char *const usage_lines[] = {
     "usage: ptdyn simulate MODEL.ptd --t-end T --dt H [--output-dt D] [--out FILE.csv]\n",
@@ -584,6 +585,24 @@ static int cmd_simulate(int argc, char **argv)
         write_header(&r);
     }
     ptd_model_get_time(r.m, &t0);
+    if (t_end > t0) {
+        /* The run must be able to advance: at the largest |time| of the run, one step of H and one
+         * output interval D must change the time (else the loop below, or the core's step loop,
+         * would make no progress), and the number of output rows is bounded. */
+        double tmax = fabs(t0) > fabs(t_end) ? fabs(t0) : fabs(t_end);
+        if (tmax + dt == tmax) {
+            fprintf(stderr, "ptdyn: --dt %.17g s is below the time resolution at t = %.17g s (no step could advance the time)\n",
+                    dt, tmax);
+            rc = 1;
+            goto done;
+        }
+        if (tmax + out_dt == tmax || (t_end - t0) / out_dt > MAX_OUTPUT_ROWS) {
+            fprintf(stderr, "ptdyn: --output-dt %.17g s gives more than %.0f output rows from %.17g to %.17g s\n", out_dt,
+                    MAX_OUTPUT_ROWS, t0, t_end);
+            rc = 1;
+            goto done;
+        }
+    }
     st = write_row(&r);
     /* outputs at t0 + j*D (not accumulated), the last one exactly at t_end */
     for (j = 1; st >= 0 && t_end > t0; j++) {
