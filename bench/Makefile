@@ -29,6 +29,7 @@ $(OUT)/bench_ptdyn: $(OUT)/bench_ptdyn.o $(OUT)/bench_eigen.o $(TOP)/build/libpt
 # The C program first (it writes the reference speeds the Python scripts compare against).
 run: build
 	@mkdir -p results
+	@{ git -C $(TOP) log -1 --format='%h %cI %s' -- csrc include; git -C $(TOP) status --porcelain -- csrc include; } > results/core_version.txt 2>/dev/null || true
 	cd $(TOP) && bench/$(OUT)/bench_ptdyn --json bench/results/ptdyn.json
 	$(PY) numpy_at4.py --json results/numpy.json --ptdyn results/ptdyn.json
 	$(PY) scipy_at4.py --json results/scipy.json --ptdyn results/ptdyn.json

@@ -735,7 +735,13 @@ int main(int argc, char **argv)
     J = fopen(json_path, "w");
     if (!J) { perror(json_path); return 1; }
     cpu_model(cpu, sizeof cpu);
-    fprintf(J, "{\n  \"cpu\": \"%s\", \"reps\": %d, \"h\": %g, \"loadavg_start\": \"%s\",\n", cpu, reps, H, loadavg(buf, sizeof buf));
+    {
+        char date[64];
+        time_t now = time(NULL);
+        strftime(date, sizeof date, "%Y-%m-%d %H:%M:%S UTC", gmtime(&now));
+        fprintf(J, "{\n  \"date\": \"%s\",\n", date);
+    }
+    fprintf(J, "  \"cpu\": \"%s\", \"reps\": %d, \"h\": %g, \"loadavg_start\": \"%s\",\n", cpu, reps, H, loadavg(buf, sizeof buf));
 
     if (only && strcmp(only, "at4") != 0) goto events;
     fprintf(stderr, "at4 phases (%d repeats + 1 warm-up each)\n", reps);

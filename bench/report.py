@@ -66,11 +66,19 @@ def main():
 
     w("# ptdyn step-cost benchmarks — latest run")
     w("")
-    w("- date: %s" % datetime.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M:%S %Z"))
+    w("- date of the run: %s" % P.get("date", datetime.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M:%S %Z")))
     w("- CPU: %s (%d logical CPUs), %s" % (P["cpu"], os.cpu_count() or 0, platform.platform()))
     w("- load average at start / end of the C benchmark: `%s` / `%s` (other jobs on the machine make "
       "figures noisy; ratios are robust because the solvers are interleaved repeat by repeat)"
       % (P.get("loadavg_start", "?"), P.get("loadavg_end", "?")))
+    try:
+        with open(os.path.join(args.dir, "core_version.txt")) as f:
+            cv = [x.rstrip() for x in f if x.strip()]
+    except OSError:
+        cv = []
+    if cv:
+        w("- core measured: last commit touching csrc/ include/: `%s`%s" % (
+            cv[0], ("; uncommitted changes in: " + ", ".join("`%s`" % x for x in cv[1:])) if len(cv) > 1 else "; no uncommitted changes"))
     w("- command: `make bench` (= `make deps all` then `make -C bench run`)")
     w("- every C figure: median [min, max] over %d repeats after one untimed warm-up; ns per RK4 step = "
       "elapsed / (n_steps difference); h = %g s; clock_gettime(CLOCK_MONOTONIC)" % (P["reps"], P["h"]))
@@ -266,9 +274,9 @@ def main():
         rec = max(8, 8 * (prefix // 8))
         w("")
         w("By the min times: the operator is faster at every dim up to **%d**, %s. at4 (dim 16–17) in 1st "
-          "gear: operator %s vs klu_solve %s per step. Suggested dense_operator_max_dim = %d (the largest "
-          "multiple of 8 inside the always-faster range; between the two bounds the paths are within noise, "
-          "and a lower bound keeps the cold-event cost of forming G, n extra klu_solves, small)."
+          "gear: operator %s vs klu_solve %s per step. Largest multiple of 8 inside the always-faster range "
+          "in this run: %d (the recommendation, which also weighs the force density and the cold-event "
+          "cost, is in the profile notes below)."
           % (prefix, ("slower at every dim from **%d** on" % all_slow) if all_slow else "faster at every measured size",
              ns(at4[("gear1", "ptdyn")]["ns_per_step_median"]), ns(at4[("gear1", "ptdyn_klu")]["ns_per_step_median"]),
              rec))
@@ -309,7 +317,7 @@ def main():
         tgt("scaling: ns/step linear in N (fitted exponent ≤ 1.1, N = 100 … 100 000)", expo <= 1.1,
             "exponent %.3f; ns/step/body %s" % (expo, ", ".join("N=%d: %.0f" % (c["n"], c["ns_per_step_per_body"]) for c in ch)))
     if rec is not None:
-        w("- **dense_operator_max_dim** from this run's crossover: %d (see the crossover section)" % rec)
+        w("- dense_operator_max_dim: always-faster bound in this run %d; recommendation in the profile notes" % rec)
     w("")
 
     notes = os.path.join(HERE, "profile.md")
