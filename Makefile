@@ -10,7 +10,7 @@ PIP_PKGS := pytest numpy cffi scipy
 
 SUITESPARSE_INC := /usr/include/suitesparse
 CORE_WARN := -std=c89 -pedantic -Wall -Wextra -Werror
-OPT       ?= -O2
+OPT       ?= -O3
 CFLAGS_CORE := $(CORE_WARN) $(OPT) -fPIC -Iinclude -Icsrc -I$(SUITESPARSE_INC)
 CFLAGS_TEST := -std=c99 -Wall -Wextra -O2 -g -Iinclude -Icsrc -I$(SUITESPARSE_INC)
 LDLIBS_CORE := -lklu -lamd -lcolamd -lbtf -lsuitesparseconfig -lm

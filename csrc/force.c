@@ -18,9 +18,10 @@ static void apply_pair(double *Q, int a, int b, double tau)
 void ptd__forces(ptd_model *m, double t, const double *q, const double *w, double *Q, double *power, int store)
 {
     int i;
-    for (i = 0; i < m->n_bodies; ++i) Q[i] = 0.0;
-    for (i = 0; i < m->n_elements; ++i) {
-        ptd__element *el = &m->elements[i];
+    /* Q is persistent: entries of bodies no force element touches stay zero */
+    for (i = 0; i < m->n_force_body; ++i) Q[m->force_body[i]] = 0.0;
+    for (i = 0; i < m->n_force_element; ++i) {
+        ptd__element *el = &m->elements[m->force_element[i]];
         double tau = 0.0, slip;
         switch (el->kind) {
         case PTD_SPRING:

@@ -132,6 +132,35 @@ static ptd_status build_structure(ptd_model *m)
         if (el->kind == PTD_VEHICLE)
             m->inertia[el->a] += el->u.vehicle.mass * el->u.vehicle.radius * el->u.vehicle.radius;
     }
+    {
+        /* the elements with a force routine and the bodies they can load: the step loop visits
+         * only these (constraint elements and unloaded bodies cost nothing per stage) */
+        int *mark = (int *)ptd__alloc(m, (size_t)(n + 1) * sizeof(int));
+        m->force_element = (int *)ptd__alloc(m, (size_t)(m->n_elements + 1) * sizeof(int));
+        m->force_body = (int *)ptd__alloc(m, (size_t)(n + 1) * sizeof(int));
+        if (!mark || !m->force_element || !m->force_body) {
+            ptd__free(m, mark);
+            return ptd__fail(m, PTD_ERR_NOMEM, "out of memory in finalize");
+        }
+        m->n_force_element = 0;
+        for (i = 0; i < m->n_elements; ++i) {
+            ptd__element *el = &m->elements[i];
+            switch (el->kind) {
+            case PTD_SPRING: case PTD_DAMPER: case PTD_CLUTCH: case PTD_BRAKE: case PTD_TORQUE_SOURCE:
+            case PTD_ENGINE: case PTD_TORQUE_CONVERTER: case PTD_VEHICLE:
+                m->force_element[m->n_force_element++] = i;
+                if (el->a >= 0) mark[el->a] = 1;
+                if (el->b >= 0) mark[el->b] = 1;
+                break;
+            default:
+                break;
+            }
+        }
+        m->n_force_body = 0;
+        for (i = 0; i < n; ++i)
+            if (mark[i]) m->force_body[m->n_force_body++] = i;
+        ptd__free(m, mark);
+    }
     for (i = 0; i < m->n_elements; ++i) {
         ptd__element *el = &m->elements[i];
         if (el->kind == PTD_CLUTCH || el->kind == PTD_BRAKE) n_knots += ptd__signal_knots(&el->u.clutch.force, NULL);
@@ -185,17 +214,12 @@ static ptd_status build_structure(ptd_model *m)
 }
 
 /* One right-hand side evaluation: forces, then the augmented solve for accelerations and lambdas. */
+/* store != 0: an evaluation whose torques and lambdas are kept (outputs, guards, next k1);
+ * the inner RK4 stages need only the accelerations. */
 ptd_status ptd__evaluate(ptd_model *m, double t, const double *q, const double *w, ptd__eval *out, int store)
 {
-    int i, n = m->n_bodies, na = ptd__solver_active_rows(m);
-    ptd_status st;
-    ptd__forces(m, t, q, w, m->rhs, out->power, store);
-    for (i = n; i < n + na; ++i) m->rhs[i] = 0.0;
-    st = ptd__solver_solve(m, m->rhs);
-    if (st) return st;
-    memcpy(out->wdot, m->rhs, (size_t)n * sizeof(double));
-    ptd__solver_scatter(m, m->rhs, out->lambda);
-    return PTD_OK;
+    ptd__forces(m, t, q, w, m->Q, out->power, store);
+    return ptd__solver_apply(m, m->Q, out->wdot, store ? out->lambda : NULL);
 }
 
 /* Re-select the factorization for the current modes and evaluate the current state. */

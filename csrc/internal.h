@@ -10,12 +10,15 @@
 #define PTD_MAX_ROW_TERMS 3
 /* Bodies above which the dense rank analysis of a new active set is skipped (KLU alone decides). */
 #define PTD_DENSE_RANK_LIMIT 1500
+/* Bodies up to which the rank check runs before the first factorization of every new set. */
+#define PTD_EAGER_RANK_LIMIT 200
 #define PTD_MODE_HISTORY 64
 
 typedef struct ptd__table {
     int n;
     double *x;     /* n abscissae, increasing */
     double *y;     /* n ordinates */
+    double *slope; /* n-1 slopes, precomputed: lookups multiply instead of divide */
     int last;      /* interval found by the previous lookup: tables are mostly read near it */
 } ptd__table;
 
@@ -48,6 +51,9 @@ typedef struct ptd__engine {
     double *throttles;
     double *torque;        /* n_throttles x n_speeds row-major */
     int last_speed, last_throttle;
+    double *curve;         /* n_speeds: the map at curve_throttle (throttle mostly changes slowly) */
+    double curve_throttle;
+    int curve_valid;
     ptd__signal throttle;
 } ptd__engine;
 
@@ -126,6 +132,8 @@ struct ptd_model {
     int *switch_element;         /* n_switch: element index of switchable k */
     int n_energy;
     double *inertia;             /* effective inertia (vehicle adds m r^2) */
+    int *force_element, n_force_element; /* elements with a force routine */
+    int *force_body, n_force_body;       /* bodies that can receive a generalized force */
     double *knots;               /* sorted time events */
     int n_knots, knot_next;
     int mask_words;
@@ -190,6 +198,8 @@ int ptd__signal_knots(const ptd__signal *s, double *out);   /* out may be NULL: 
 ptd_status ptd__table_copy(ptd_model *m, const char *owner, const char *what, int n, const double *x, const double *y, ptd__table *dst);
 void ptd__table_free(ptd_model *m, ptd__table *t);
 double ptd__table_eval(ptd__table *t, double x);
+/* Two tables with the same abscissae, one interval search. */
+void ptd__table_eval2(ptd__table *a, ptd__table *b, double x, double *ya, double *yb);
 
 /* elements: forces (force.c) */
 void ptd__forces(ptd_model *m, double t, const double *q, const double *w, double *Q, double *power, int store);
@@ -207,6 +217,8 @@ void ptd__solver_destroy(ptd_model *m);
 ptd_status ptd__solver_select(ptd_model *m);
 /* Solve in place: rhs[0..n) forces in, accelerations out; rhs[n..) lambdas of active rows. */
 ptd_status ptd__solver_solve(ptd_model *m, double *rhs);
+/* Accelerations (and lambdas when lambda != NULL) for forces Q nonzero only on m->force_body. */
+ptd_status ptd__solver_apply(ptd_model *m, const double *Q, double *wdot, double *lambda);
 /* Scatter the lambdas of the active rows in rhs into lambda[global row]. */
 void ptd__solver_scatter(ptd_model *m, const double *rhs, double *lambda);
 int ptd__solver_active_rows(ptd_model *m);

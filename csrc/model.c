@@ -195,6 +195,7 @@ static void free_element(ptd_model *m, ptd__element *el)
         ptd__free(m, el->u.engine.speeds);
         ptd__free(m, el->u.engine.throttles);
         ptd__free(m, el->u.engine.torque);
+        ptd__free(m, el->u.engine.curve);
         ptd__signal_free(m, &el->u.engine.throttle);
         break;
     case PTD_TORQUE_CONVERTER:
@@ -233,6 +234,8 @@ void ptd_model_destroy(ptd_model *m)
     ptd__free(m, m->rows);
     ptd__free(m, m->switch_element);
     ptd__free(m, m->inertia);
+    ptd__free(m, m->force_element);
+    ptd__free(m, m->force_body);
     ptd__free(m, m->knots);
     ptd__free(m, m->mask);
     ptd__free(m, m->q); ptd__free(m, m->w); ptd__free(m, m->e);

@@ -112,7 +112,9 @@ ptd_status ptd_add_engine(ptd_model *m, const ptd_engine_def *def, ptd_id *out_i
     e->speeds = (double *)ptd__alloc(m, (size_t)def->n_speeds * sizeof(double));
     e->throttles = (double *)ptd__alloc(m, (size_t)def->n_throttles * sizeof(double));
     e->torque = (double *)ptd__alloc(m, (size_t)n * sizeof(double));
-    if (!e->speeds || !e->throttles || !e->torque)
+    e->curve = (double *)ptd__alloc(m, (size_t)def->n_speeds * sizeof(double));
+    e->curve_valid = 0;
+    if (!e->speeds || !e->throttles || !e->torque || !e->curve)
         return finish(m, ptd__fail(m, PTD_ERR_NOMEM, "%s: out of memory", owner), out_id);
     for (i = 0; i < def->n_speeds; ++i) e->speeds[i] = def->speeds_rpm[i] * PTD_RPM_TO_RAD_S;
     memcpy(e->throttles, def->throttles, (size_t)def->n_throttles * sizeof(double));
@@ -137,11 +139,28 @@ static void bracket(const double *x, int n, double v, int *last, int *out_i, dou
     *out_f = (v - x[i]) / (x[i + 1] - x[i]);
 }
 
-/* Bilinear map lookup, clamped at the ends of both axes. speed [rad/s]. */
+/* Bilinear map lookup, clamped at the ends of both axes. speed [rad/s].  The map is first
+ * blended to a speed curve at the current throttle (kept until the throttle changes), which is
+ * the same bilinear surface evaluated in the other order. */
 double ptd__engine_torque(ptd__engine *e, double speed, double throttle)
 {
     int i, j, ns = e->n_speeds;
     double fs, ft, lo, hi;
+    if (e->curve) {
+        if (!e->curve_valid || throttle != e->curve_throttle) {
+            bracket(e->throttles, e->n_throttles, throttle, &e->last_throttle, &i, &ft);
+            for (j = 0; j < ns; ++j) {
+                lo = e->torque[i * ns + j];
+                hi = e->n_throttles > 1 ? e->torque[(i + 1) * ns + j] : lo;
+                e->curve[j] = lo + ft * (hi - lo);
+            }
+            e->curve_throttle = throttle;
+            e->curve_valid = 1;
+        }
+        if (ns == 1) return e->curve[0];
+        bracket(e->speeds, ns, speed, &e->last_speed, &j, &fs);
+        return e->curve[j] + fs * (e->curve[j + 1] - e->curve[j]);
+    }
     bracket(e->speeds, ns, speed, &e->last_speed, &j, &fs);
     bracket(e->throttles, e->n_throttles, throttle, &e->last_throttle, &i, &ft);
     if (ns == 1) {
@@ -214,10 +233,12 @@ void ptd__converter_torques(ptd__converter *c, double w_pump, double w_turbine, 
         return;
     }
     if (w_turbine <= w_pump) {
+        double ik2, tr;
         sr = w_turbine / w_pump;
-        t = w_pump * w_pump * ptd__table_eval(&c->inv_k2, sr);
+        ptd__table_eval2(&c->inv_k2, &c->torque_ratio, sr, &ik2, &tr);
+        t = w_pump * w_pump * ik2;
         *t_pump = sign * t;
-        *t_turbine = sign * t * ptd__table_eval(&c->torque_ratio, sr);
+        *t_turbine = sign * t * tr;
     } else {
         sr = w_pump / w_turbine;
         t = w_turbine * w_turbine * ptd__table_eval(&c->inv_k2, sr);

@@ -79,12 +79,14 @@ ptd_status ptd__table_copy(ptd_model *m, const char *owner, const char *what, in
     }
     dst->x = (double *)ptd__alloc(m, (size_t)n * sizeof(double));
     dst->y = (double *)ptd__alloc(m, (size_t)n * sizeof(double));
-    if (!dst->x || !dst->y) {
+    dst->slope = (double *)ptd__alloc(m, (size_t)n * sizeof(double));
+    if (!dst->x || !dst->y || !dst->slope) {
         ptd__table_free(m, dst);
         return ptd__fail(m, PTD_ERR_NOMEM, "%s: out of memory copying table %s", owner, what);
     }
     memcpy(dst->x, x, (size_t)n * sizeof(double));
     memcpy(dst->y, y, (size_t)n * sizeof(double));
+    for (i = 0; i + 1 < n; ++i) dst->slope[i] = (y[i + 1] - y[i]) / (x[i + 1] - x[i]);
     dst->n = n;
     dst->last = 0;
     return PTD_OK;
@@ -94,7 +96,8 @@ void ptd__table_free(ptd_model *m, ptd__table *t)
 {
     ptd__free(m, t->x);
     ptd__free(m, t->y);
-    t->x = t->y = NULL;
+    ptd__free(m, t->slope);
+    t->x = t->y = t->slope = NULL;
     t->n = 0;
 }
 
@@ -113,12 +116,20 @@ static int table_interval(ptd__table *t, double v)
 double ptd__table_eval(ptd__table *t, double v)
 {
     int i;
-    double f;
     if (t->n == 1 || v <= t->x[0]) return t->y[0];
     if (v >= t->x[t->n - 1]) return t->y[t->n - 1];
     i = table_interval(t, v);
-    f = (v - t->x[i]) / (t->x[i + 1] - t->x[i]);
-    return t->y[i] + f * (t->y[i + 1] - t->y[i]);
+    return t->y[i] + (v - t->x[i]) * t->slope[i];
+}
+
+void ptd__table_eval2(ptd__table *a, ptd__table *b, double v, double *ya, double *yb)
+{
+    int i;
+    if (a->n == 1 || v <= a->x[0]) { *ya = a->y[0]; *yb = b->y[0]; return; }
+    if (v >= a->x[a->n - 1]) { *ya = a->y[a->n - 1]; *yb = b->y[b->n - 1]; return; }
+    i = table_interval(a, v);
+    *ya = a->y[i] + (v - a->x[i]) * a->slope[i];
+    *yb = b->y[i] + (v - b->x[i]) * b->slope[i];
 }
 
 /* ------------------------------------------------------------------ signals */

@@ -25,6 +25,7 @@ typedef struct ptd__entry {
     klu_symbolic *sym;
     klu_numeric *num;
     double *G;               /* dim x n column-major: K^-1 restricted to right-hand sides [Q; 0], or NULL */
+    double *Gf;              /* the columns of G of the force bodies only, packed (dim x n_force_body) */
 } ptd__entry;
 
 struct ptd__solver {
@@ -57,6 +58,7 @@ static void entry_clear(ptd_model *m, ptd__entry *e)
     ptd__free(m, e->Ai);
     ptd__free(m, e->Ax);
     ptd__free(m, e->G);
+    ptd__free(m, e->Gf);
     memset(e, 0, sizeof *e);
 }
 
@@ -72,7 +74,7 @@ ptd_status ptd__solver_create(ptd_model *m)
         return ptd__fail(m, PTD_ERR_NOMEM, "out of memory creating the factorization cache");
     }
     s->current = -1;
-    s->tmp = (double *)ptd__alloc(m, (size_t)(m->n_bodies + 1) * sizeof(double));
+    s->tmp = (double *)ptd__alloc(m, (size_t)(2 * m->n_bodies + m->n_rows + 1) * sizeof(double));
     if (!s->tmp) {
         ptd__free(m, s->entries);
         ptd__free(m, s);
@@ -204,47 +206,42 @@ static int cmp_terms(const ptd__row *row, int *order)
     return row->n;
 }
 
-static ptd_status build_entry(ptd_model *m, ptd__entry *e)
+/* Free the matrix, factors and row map of an entry, keeping its mask. */
+static void entry_drop_matrix(ptd_model *m, ptd__entry *e)
 {
     ptd__solver *s = m->solver;
-    int n = m->n_bodies, words = m->mask_words;
-    int n_cand = 0, r, k, j, nnz, dim, na;
-    int *cand, *keep, *count;
-    ptd_status st = PTD_OK;
+    int k;
+    if (e->num) klu_free_numeric(&e->num, &s->common);
+    if (e->sym) klu_free_symbolic(&e->sym, &s->common);
+    ptd__free(m, e->rows); ptd__free(m, e->Ap); ptd__free(m, e->Ai); ptd__free(m, e->Ax); ptd__free(m, e->G);
+    ptd__free(m, e->Gf);
+    e->rows = e->Ap = e->Ai = NULL;
+    e->Ax = e->G = e->Gf = NULL;
+    for (k = 0; k < m->mask_words; ++k) e->dropped[k] = 0UL;
+}
 
-    e->mask = (unsigned long *)ptd__alloc(m, (size_t)words * sizeof(unsigned long));
-    e->dropped = (unsigned long *)ptd__alloc(m, (size_t)words * sizeof(unsigned long));
-    cand = (int *)ptd__alloc(m, (size_t)(m->n_rows + 1) * sizeof(int));
-    keep = (int *)ptd__alloc(m, (size_t)(m->n_rows + 1) * sizeof(int));
-    if (!e->mask || !e->dropped || !cand || !keep) {
-        st = ptd__fail(m, PTD_ERR_NOMEM, "out of memory building an active set");
-        goto done;
-    }
-    memcpy(e->mask, m->mask, (size_t)words * sizeof(unsigned long));
-    for (r = 0; r < m->n_fixed; ++r) cand[n_cand++] = r;
-    for (k = 0; k < m->n_switch; ++k)
-        if (bit(m->mask, k)) cand[n_cand++] = m->n_fixed + k;
-    for (r = 0; r < n_cand; ++r) keep[r] = 1;
-    if (n <= PTD_DENSE_RANK_LIMIT && n_cand > 0) {
-        st = rank_check(m, cand, n_cand, keep);
-        if (st) goto done;
-    }
-    na = 0;
+/* Assemble the CSC matrix of the kept candidate rows, analyse and factor it.  *singular is set
+ * (and no error raised) when the factorization is singular or near-singular. */
+static ptd_status assemble_factor(ptd_model *m, ptd__entry *e, const int *cand, const int *keep, int n_cand, int *singular)
+{
+    ptd__solver *s = m->solver;
+    int n = m->n_bodies, r, k, j, nnz, dim, na = 0;
+    int *count;
+    *singular = 0;
     for (r = 0; r < n_cand; ++r) {
         if (keep[r]) { na++; continue; }
         if (cand[r] < m->n_fixed) {
             const ptd__element *el = &m->elements[m->rows[cand[r]].element];
-            st = ptd__fail(m, PTD_ERR_TOPOLOGY,
-                           "%s '%s': its constraint is implied by the rigid constraints before it (over-constrained; remove it)",
-                           ptd_element_kind_string(el->kind), el->name);
-            goto done;
+            return ptd__fail(m, PTD_ERR_TOPOLOGY,
+                             "%s '%s': its constraint is implied by the rigid constraints before it (over-constrained; remove it)",
+                             ptd_element_kind_string(el->kind), el->name);
         }
         k = cand[r] - m->n_fixed;
         e->dropped[BIT_WORD(k)] |= BIT_MASK(k);
     }
     e->n_active = na;
     e->rows = (int *)ptd__alloc(m, (size_t)(na + 1) * sizeof(int));
-    if (!e->rows) { st = ptd__fail(m, PTD_ERR_NOMEM, "out of memory building an active set"); goto done; }
+    if (!e->rows) return ptd__fail(m, PTD_ERR_NOMEM, "out of memory building an active set");
     na = 0;
     for (r = 0; r < n_cand; ++r)
         if (keep[r]) e->rows[na++] = cand[r];
@@ -253,7 +250,7 @@ static ptd_status build_entry(ptd_model *m, ptd__entry *e)
      * lambda columns hold the row coefficients (A block). Rows are sorted within columns. */
     dim = n + na;
     count = (int *)ptd__alloc(m, (size_t)(dim + 1) * sizeof(int));
-    if (!count) { st = ptd__fail(m, PTD_ERR_NOMEM, "out of memory building an active set"); goto done; }
+    if (!count) return ptd__fail(m, PTD_ERR_NOMEM, "out of memory building an active set");
     for (j = 0; j < n; ++j) count[j] = 1;
     nnz = n;
     for (r = 0; r < na; ++r) {
@@ -268,8 +265,7 @@ static ptd_status build_entry(ptd_model *m, ptd__entry *e)
     e->Ax = (double *)ptd__alloc(m, (size_t)nnz * sizeof(double));
     if (!e->Ap || !e->Ai || !e->Ax) {
         ptd__free(m, count);
-        st = ptd__fail(m, PTD_ERR_NOMEM, "out of memory building an active set");
-        goto done;
+        return ptd__fail(m, PTD_ERR_NOMEM, "out of memory building an active set");
     }
     e->Ap[0] = 0;
     for (j = 0; j < dim; ++j) e->Ap[j + 1] = e->Ap[j] + count[j];
@@ -296,22 +292,69 @@ static ptd_status build_entry(ptd_model *m, ptd__entry *e)
     e->sym = klu_analyze(dim, e->Ap, e->Ai, &s->common);
     s->n_analyze++;
     if (!e->sym) {
-        st = s->common.status == KLU_OUT_OF_MEMORY ? ptd__fail(m, PTD_ERR_NOMEM, "out of memory in klu_analyze")
-                                                   : ptd__fail(m, PTD_ERR_SOLVER, "klu_analyze failed (status %d)", s->common.status);
-        goto done;
+        return s->common.status == KLU_OUT_OF_MEMORY ? ptd__fail(m, PTD_ERR_NOMEM, "out of memory in klu_analyze")
+                                                     : ptd__fail(m, PTD_ERR_SOLVER, "klu_analyze failed (status %d)", s->common.status);
     }
     e->num = klu_factor(e->Ap, e->Ai, e->Ax, e->sym, &s->common);
     s->n_factor++;
     if (!e->num || s->common.status == KLU_SINGULAR) {
-        if (s->common.status == KLU_OUT_OF_MEMORY) st = ptd__fail(m, PTD_ERR_NOMEM, "out of memory in klu_factor");
-        else st = diagnose_singular(m, e);
-        goto done;
+        if (s->common.status == KLU_OUT_OF_MEMORY) return ptd__fail(m, PTD_ERR_NOMEM, "out of memory in klu_factor");
+        *singular = 1;
+        return PTD_OK;
     }
     klu_rcond(e->sym, e->num, &s->common);
-    if (!(s->common.rcond > 1e-13)) {
+    if (!(s->common.rcond > 1e-13)) *singular = 1;
+    return PTD_OK;
+}
+
+/* Build the factorization of the active set m->mask.  Redundant stuck rows are found by a dense
+ * rank check: up front for small models (one analysis per set), only after a singular
+ * factorization for medium ones, not at all above PTD_DENSE_RANK_LIMIT bodies. */
+static ptd_status build_entry(ptd_model *m, ptd__entry *e)
+{
+    ptd__solver *s = m->solver;
+    int n = m->n_bodies, words = m->mask_words;
+    int n_cand = 0, r, k, j, dim, singular = 0, dropped = 0;
+    int *cand, *keep;
+    ptd_status st = PTD_OK;
+
+    e->mask = (unsigned long *)ptd__alloc(m, (size_t)words * sizeof(unsigned long));
+    e->dropped = (unsigned long *)ptd__alloc(m, (size_t)words * sizeof(unsigned long));
+    cand = (int *)ptd__alloc(m, (size_t)(m->n_rows + 1) * sizeof(int));
+    keep = (int *)ptd__alloc(m, (size_t)(m->n_rows + 1) * sizeof(int));
+    if (!e->mask || !e->dropped || !cand || !keep) {
+        st = ptd__fail(m, PTD_ERR_NOMEM, "out of memory building an active set");
+        goto done;
+    }
+    memcpy(e->mask, m->mask, (size_t)words * sizeof(unsigned long));
+    for (r = 0; r < m->n_fixed; ++r) cand[n_cand++] = r;
+    for (k = 0; k < m->n_switch; ++k)
+        if (bit(m->mask, k)) cand[n_cand++] = m->n_fixed + k;
+    for (r = 0; r < n_cand; ++r) keep[r] = 1;
+    if (n <= PTD_EAGER_RANK_LIMIT && n_cand > 0) {
+        st = rank_check(m, cand, n_cand, keep);
+        if (st) goto done;
+    }
+    st = assemble_factor(m, e, cand, keep, n_cand, &singular);
+    if (st) goto done;
+    if (singular && n > PTD_EAGER_RANK_LIMIT && n <= PTD_DENSE_RANK_LIMIT && n_cand > 0) {
+        st = rank_check(m, cand, n_cand, keep);
+        /* the workspace of a medium model is large and this path is rare: give it back */
+        ptd__free(m, s->dense); ptd__free(m, s->pivots);
+        s->dense = NULL; s->pivots = NULL; s->dense_rows = 0;
+        if (st) goto done;
+        for (r = 0; r < n_cand; ++r) if (!keep[r]) dropped = 1;
+        if (dropped) {
+            entry_drop_matrix(m, e);
+            st = assemble_factor(m, e, cand, keep, n_cand, &singular);
+            if (st) goto done;
+        }
+    }
+    if (singular) {
         st = diagnose_singular(m, e);
         goto done;
     }
+    dim = e->dim;
     if (dim <= m->def.dense_operator_max_dim) {
         /* Small systems: every solve has the form K x = [Q; 0], so x = G Q with G the first n
          * columns of K^-1, formed once here by n solves; a stage then costs dim*n multiply-adds,
@@ -334,6 +377,13 @@ static ptd_status build_entry(ptd_model *m, ptd__entry *e)
             memcpy(e->G + (size_t)j * (size_t)dim, col, (size_t)dim * sizeof(double));
         }
         ptd__free(m, col);
+        e->Gf = (double *)ptd__alloc(m, (size_t)dim * (size_t)(m->n_force_body + 1) * sizeof(double));
+        if (!e->Gf) {
+            st = ptd__fail(m, PTD_ERR_NOMEM, "out of memory forming the dense operator");
+            goto done;
+        }
+        for (k = 0; k < m->n_force_body; ++k)
+            memcpy(e->Gf + (size_t)k * (size_t)dim, e->G + (size_t)m->force_body[k] * (size_t)dim, (size_t)dim * sizeof(double));
     }
 done:
     ptd__free(m, cand);
@@ -408,6 +458,59 @@ ptd_status ptd__solver_solve(ptd_model *m, double *rhs)
     if (!klu_solve(e->sym, e->num, e->dim, 1, rhs, &s->common))
         return ptd__fail(m, PTD_ERR_SOLVER, "klu_solve failed (status %d)", s->common.status);
     return PTD_OK;
+}
+
+/* Accelerations (and, when lambda is not NULL, the lambdas of every global row) for the
+ * generalized forces Q, which are nonzero only on m->force_body. */
+ptd_status ptd__solver_apply(ptd_model *m, const double *Q, double *wdot, double *lambda)
+{
+    ptd__solver *s = m->solver;
+    ptd__entry *e = &s->entries[s->current];
+    int n = m->n_bodies, dim = e->dim, i, k;
+    if (e->Gf && !s->override) {
+        const double *G = e->Gf;
+        const int *fb = m->force_body;
+        int nfb = m->n_force_body, rows = lambda ? dim : n;
+        double *y = lambda ? s->tmp : wdot, *qf = s->tmp + dim;
+        for (k = 0; k < nfb; ++k) qf[k] = Q[fb[k]];
+        /* register-blocked: four rows at a time accumulate over the force columns in order, so
+         * every y[i] is the same sum as a plain loop; the inner stages need only n rows */
+        for (i = 0; i + 4 <= rows; i += 4) {
+            double a0 = 0.0, a1 = 0.0, a2 = 0.0, a3 = 0.0;
+            const double *g = G + i;
+            for (k = 0; k < nfb; ++k, g += dim) {
+                double qk = qf[k];
+                a0 += g[0] * qk;
+                a1 += g[1] * qk;
+                a2 += g[2] * qk;
+                a3 += g[3] * qk;
+            }
+            y[i] = a0; y[i + 1] = a1; y[i + 2] = a2; y[i + 3] = a3;
+        }
+        for (; i < rows; ++i) {
+            double a0 = 0.0;
+            const double *g = G + i;
+            for (k = 0; k < nfb; ++k, g += dim) a0 += g[0] * qf[k];
+            y[i] = a0;
+        }
+        s->n_operator++;
+        if (lambda) {
+            memcpy(wdot, y, (size_t)n * sizeof(double));
+            ptd__solver_scatter(m, y, lambda);
+        }
+        return PTD_OK;
+    }
+    {
+        ptd_status st;
+        double *rhs = m->rhs;
+        memcpy(rhs, Q, (size_t)n * sizeof(double));
+        for (i = n; i < dim; ++i) rhs[i] = 0.0;
+        st = ptd__solver_solve(m, rhs);
+        if (st) return st;
+        memcpy(wdot, rhs, (size_t)n * sizeof(double));
+        if (lambda) ptd__solver_scatter(m, rhs, lambda);
+        return PTD_OK;
+    }
 }
 
 void ptd__solver_scatter(ptd_model *m, const double *rhs, double *lambda)
