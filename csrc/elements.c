@@ -58,7 +58,7 @@ static ptd_status finish(ptd_model *m, ptd_status st, ptd_id *out_id)
         return st;
     }
     *out_id = ptd__commit_element(m);
-    return PTD_OK;
+    return *out_id ? PTD_OK : PTD_ERR_NOMEM;
 }
 
 ptd_status ptd_add_joint(ptd_model *m, const ptd_joint_def *def, ptd_id *out_id)

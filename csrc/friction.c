@@ -94,7 +94,7 @@ static ptd_status add_friction(ptd_model *m, const ptd_clutch_def *def, ptd_id *
         return st;
     }
     *out_id = ptd__commit_element(m);
-    return PTD_OK;
+    return *out_id ? PTD_OK : PTD_ERR_NOMEM;
 }
 
 ptd_status ptd_add_clutch(ptd_model *m, const ptd_clutch_def *def, ptd_id *out_id)
@@ -138,7 +138,7 @@ ptd_status ptd_add_one_way_clutch(ptd_model *m, const ptd_one_way_clutch_def *de
         return st;
     }
     *out_id = ptd__commit_element(m);
-    return PTD_OK;
+    return *out_id ? PTD_OK : PTD_ERR_NOMEM;
 }
 
 /* ------------------------------------------------------------------ friction laws */

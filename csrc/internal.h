@@ -120,6 +120,9 @@ struct ptd_model {
     ptd__body *bodies;
     int n_elements, cap_elements;
     ptd__element *elements;
+    /* name lookup: open addressing, slot = index + 1 (0 empty), capacity a power of two */
+    int *body_slots, body_slot_cap;
+    int *element_slots, element_slot_cap;
     int n_inputs, cap_inputs;
     ptd__input *inputs;
 

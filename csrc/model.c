@@ -230,6 +230,8 @@ void ptd_model_destroy(ptd_model *m)
     for (i = 0; i < m->n_inputs; ++i) ptd__free(m, m->inputs[i].name);
     ptd__free(m, m->bodies);
     ptd__free(m, m->elements);
+    ptd__free(m, m->body_slots);
+    ptd__free(m, m->element_slots);
     ptd__free(m, m->inputs);
     ptd__free(m, m->rows);
     ptd__free(m, m->switch_element);
@@ -290,20 +292,75 @@ static int grow(ptd_model *m, void **arr, int *cap, int need, size_t elem)
     return 1;
 }
 
+/* ---- name hashing: building a model of N bodies must not cost N^2 string compares */
+
+static unsigned long name_hash(const char *s)
+{
+    unsigned long h = 2166136261UL;
+    while (*s) {
+        h ^= (unsigned char)*s++;
+        h = (h * 16777619UL) & 0xffffffffUL;
+    }
+    return h;
+}
+
+static const char *slot_name(const ptd_model *m, int is_body, int index)
+{
+    return is_body ? m->bodies[index].name : m->elements[index].name;
+}
+
+/* Index of the name, or -1. */
+static int name_find(const ptd_model *m, int is_body, const char *name)
+{
+    const int *slots = is_body ? m->body_slots : m->element_slots;
+    int cap = is_body ? m->body_slot_cap : m->element_slot_cap;
+    unsigned long i;
+    if (!slots) return -1;
+    i = name_hash(name) & (unsigned long)(cap - 1);
+    while (slots[i]) {
+        if (strcmp(slot_name(m, is_body, slots[i] - 1), name) == 0) return slots[i] - 1;
+        i = (i + 1) & (unsigned long)(cap - 1);
+    }
+    return -1;
+}
+
+/* Record name of entry index (already stored); grows the table at half load. */
+static int name_insert(ptd_model *m, int is_body, int index)
+{
+    int **slots = is_body ? &m->body_slots : &m->element_slots;
+    int *cap = is_body ? &m->body_slot_cap : &m->element_slot_cap;
+    int count = index + 1, k;
+    if (2 * count > *cap) {
+        int ncap = *cap ? *cap * 2 : 64;
+        int *ns;
+        while (2 * count > ncap) ncap *= 2;
+        ns = (int *)ptd__alloc(m, (size_t)ncap * sizeof(int));
+        if (!ns) return 0;
+        ptd__free(m, *slots);
+        *slots = ns;
+        *cap = ncap;
+        for (k = 0; k < index; ++k) {
+            unsigned long i = name_hash(slot_name(m, is_body, k)) & (unsigned long)(ncap - 1);
+            while (ns[i]) i = (i + 1) & (unsigned long)(ncap - 1);
+            ns[i] = k + 1;
+        }
+    }
+    {
+        unsigned long i = name_hash(slot_name(m, is_body, index)) & (unsigned long)(*cap - 1);
+        while ((*slots)[i]) i = (i + 1) & (unsigned long)(*cap - 1);
+        (*slots)[i] = index + 1;
+    }
+    return 1;
+}
+
 static int body_name_taken(const ptd_model *m, const char *name)
 {
-    int i;
-    for (i = 0; i < m->n_bodies; ++i)
-        if (strcmp(m->bodies[i].name, name) == 0) return 1;
-    return 0;
+    return name_find(m, 1, name) >= 0;
 }
 
 static int element_name_taken(const ptd_model *m, const char *name)
 {
-    int i;
-    for (i = 0; i < m->n_elements; ++i)
-        if (strcmp(m->elements[i].name, name) == 0) return 1;
-    return 0;
+    return name_find(m, 0, name) >= 0;
 }
 
 ptd_body_def ptd_default_body_def(void)
@@ -344,6 +401,10 @@ ptd_status ptd_add_body(ptd_model *m, const ptd_body_def *def, ptd_id *out_id)
     b->inertia = def->inertia;
     b->angle0 = def->angle;
     b->speed0 = def->speed;
+    if (!name_insert(m, 1, m->n_bodies)) {
+        ptd__free(m, b->name);
+        return ptd__fail(m, PTD_ERR_NOMEM, "out of memory adding body '%s'", label);
+    }
     m->n_bodies++;
     *out_id = m->n_bodies;
     return PTD_OK;
@@ -381,6 +442,12 @@ ptd_status ptd__new_element(ptd_model *m, ptd_element_kind kind, const char *nam
 /* Commit the element started by ptd__new_element. */
 ptd_id ptd__commit_element(ptd_model *m)
 {
+    if (!name_insert(m, 0, m->n_elements)) {
+        /* out of memory for the name table: refuse the element rather than lose lookups */
+        ptd__abandon_element(m);
+        ptd__fail(m, PTD_ERR_NOMEM, "out of memory recording an element name");
+        return 0;
+    }
     m->n_elements++;
     return m->n_elements;
 }
@@ -754,8 +821,8 @@ ptd_status ptd_model_find_body(const ptd_model *m, const char *name, ptd_id *out
     int i;
     if (!m || !name || !out) return PTD_ERR_ARGUMENT;
     if (strcmp(name, "ground") == 0) { *out = PTD_GROUND; return PTD_OK; }
-    for (i = 0; i < m->n_bodies; ++i)
-        if (strcmp(m->bodies[i].name, name) == 0) { *out = i + 1; return PTD_OK; }
+    i = name_find(m, 1, name);
+    if (i >= 0) { *out = i + 1; return PTD_OK; }
     *out = 0;
     return ptd__fail((ptd_model *)m, PTD_ERR_NAME, "no body named '%s'", name);
 }
@@ -764,8 +831,8 @@ ptd_status ptd_model_find_element(const ptd_model *m, const char *name, ptd_id *
 {
     int i;
     if (!m || !name || !out) return PTD_ERR_ARGUMENT;
-    for (i = 0; i < m->n_elements; ++i)
-        if (strcmp(m->elements[i].name, name) == 0) { *out = i + 1; return PTD_OK; }
+    i = name_find(m, 0, name);
+    if (i >= 0) { *out = i + 1; return PTD_OK; }
     *out = 0;
     return ptd__fail((ptd_model *)m, PTD_ERR_NAME, "no element named '%s'", name);
 }

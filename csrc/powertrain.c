@@ -51,7 +51,7 @@ static ptd_status finish(ptd_model *m, ptd_status st, ptd_id *out_id)
         return st;
     }
     *out_id = ptd__commit_element(m);
-    return PTD_OK;
+    return *out_id ? PTD_OK : PTD_ERR_NOMEM;
 }
 
 static void owner_name(char *owner, const char *kind, const char *name)
