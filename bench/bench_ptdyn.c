@@ -600,6 +600,71 @@ static void bench_chain(int n, int dense_max, long steps, int reps, double *med_
     ptd_model_destroy(m);
 }
 
+/* The gear train of the core-engine issue: 10 bodies in a row, joined by 7 gears, one stuck
+ * clutch (bodies 4-5, 1-based) and one slipping clutch (7-8); a torque source on body 1, a damper on body 10. */
+static ptd_model *make_train10(int dense_max)
+{
+    ptd_model_def def = ptd_default_model_def();
+    ptd_model *m;
+    ptd_id b[10], id;
+    int i;
+    double w = 200.0;
+    def.max_step = H;
+    def.dense_operator_max_dim = dense_max;
+    CHECK(NULL, ptd_model_create(&def, &m));
+    for (i = 0; i < 10; ++i) {
+        ptd_body_def bd = ptd_default_body_def();
+        bd.inertia = 0.01 * (1 + i % 3);
+        if (i == 7) w -= 50.0; /* the slipping clutch 6-7 */
+        bd.speed = w;
+        CHECK(m, ptd_add_body(m, &bd, &b[i]));
+        if (i != 3 && i != 6) w /= 1.25; /* clutches between 3-4 and 6-7, gears elsewhere */
+    }
+    for (i = 0; i + 1 < 10; ++i) {
+        if (i == 3 || i == 6) {
+            ptd_clutch_def cd = ptd_default_clutch_def();
+            cd.a = b[i]; cd.b = b[i + 1]; cd.faces = 4; cd.r_eff = 0.08; cd.mu_static = 0.14; cd.mu_kinetic = 0.12;
+            cd.force = ptd_signal_constant(i == 3 ? 5000.0 : 20.0);
+            CHECK(m, ptd_add_clutch(m, &cd, &id));
+        } else {
+            ptd_gear_def gd = ptd_default_gear_def();
+            gd.input = b[i]; gd.output = b[i + 1]; gd.ratio = 1.25;
+            CHECK(m, ptd_add_gear(m, &gd, &id));
+        }
+    }
+    {
+        ptd_torque_source_def sd = ptd_default_torque_source_def();
+        ptd_damper_def dd = ptd_default_damper_def();
+        sd.body = b[0]; sd.torque = ptd_signal_constant(5.0);
+        CHECK(m, ptd_add_torque_source(m, &sd, &id));
+        dd.a = b[9]; dd.b = PTD_GROUND; dd.damping = 0.01;
+        CHECK(m, ptd_add_damper(m, &dd, &id));
+    }
+    CHECK(m, ptd_model_finalize(m));
+    return m;
+}
+
+static void bench_train10(int reps)
+{
+    static const int modes[2] = {64, 0};
+    int k;
+    fprintf(J, "  \"train10\": [\n");
+    for (k = 0; k < 2; ++k) {
+        double med[3];
+        int dim;
+        counters d;
+        ptd_model_info in;
+        ptd_model *m = make_train10(modes[k]);
+        info(m, &in);
+        bench_chain_model(m, 20000, reps, med, &dim, &d);
+        fprintf(J, "%s    {\"solver\": \"%s\", \"dim\": %d, \"dof\": %d, \"ns_median\": %.6g, \"ns_min\": %.6g, \"ns_max\": %.6g, \"steps\": %ld, \"analyze\": %ld, \"factor\": %ld, \"alloc\": %ld}",
+                k ? ",\n" : "", k ? "klu_solve" : "dense operator", dim, in.dof, med[0], med[1], med[2], d.steps, d.analyze, d.factor, d.alloc);
+        fprintf(stderr, "  train10 (%s): %.1f ns/step\n", k ? "klu_solve" : "dense operator", med[0]);
+        ptd_model_destroy(m);
+    }
+    fprintf(J, "\n  ],\n");
+}
+
 static long vm_hwm_kb(void)
 {
     FILE *f = fopen("/proc/self/status", "r");
@@ -768,6 +833,10 @@ events:
     fprintf(J, "\n  ],\n");
 
 chain:
+    if (!only || strcmp(only, "train10") == 0) {
+        fprintf(stderr, "10-body gear train with two clutches\n");
+        bench_train10(reps);
+    }
     if (only && strcmp(only, "chain") != 0) goto crossover;
     fprintf(stderr, "chain scaling\n");
     fprintf(J, "  \"chain\": [\n");

@@ -221,6 +221,21 @@ def main():
             worst_warm = max(worst_warm, e["event_ns_median"])
     w("")
 
+    # ------------------------------------------------------------ train10
+    tr = P.get("train10", [])
+    if tr:
+        w("## 10-body gear train with two clutches (the core-engine issue's figure)")
+        w("")
+        w("Ten bodies in a row: seven gears, one stuck clutch, one slipping clutch, a torque source and a damper "
+          "(bench_ptdyn.c make_train10); event-free window of 20 000 steps, reset between repeats.")
+        w("")
+        w("| solver | dim | dof | ns/step median [min, max] | klu_analyze | klu_factor | allocs |")
+        w("|---|---|---|---|---|---|---|")
+        for e in tr:
+            w("| %s | %d | %d | %s [%s, %s] | %d | %d | %d |" % (e["solver"], e["dim"], e["dof"], ns(e["ns_median"]),
+              ns(e["ns_min"]), ns(e["ns_max"]), e["analyze"], e["factor"], e["alloc"]))
+        w("")
+
     # ------------------------------------------------------------ chain
     ch = P.get("chain", [])
     if ch:
