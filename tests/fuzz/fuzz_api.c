@@ -139,6 +139,7 @@ static int fill_table(src *s, double *x, double *y, int increasing)
 static ptd_signal signal_of(src *s, double *tx, double *ty, int n_inputs)
 {
     unsigned c = u8(s) % 7;
+    TRACE(" sig%u", c);
     switch (c) {
     case 0: return ptd_signal_constant(num(s));
     case 1: {
@@ -169,6 +170,10 @@ static void after(ptd_model *m, ptd_status st)
 {
     CHECK(known_status(st));
     TRACE(" -> %d %s\n", st, st ? ptd_model_last_error(m) : "");
+    if (g_trace) {
+        double t = 0.0;
+        if (ptd_model_get_time(m, &t) == PTD_OK) TRACE("    (t = %.17g)\n", t);
+    }
     if (st < 0) {
         const char *e = ptd_model_last_error(m);
         CHECK(e != NULL);
@@ -197,11 +202,13 @@ static void check_state(ptd_model *m)
     int n = ptd_model_body_count(m), i;
     if (n <= 0 || n > 256) return;
     if (ptd_model_get_speeds(m, buf, n) == PTD_OK)
-        for (i = 0; i < n; i++) CHECK(isfinite(buf[i]));
+        for (i = 0; i < n; i++) { if (!isfinite(buf[i])) fprintf(stderr, "body %d: %g\n", i + 1, buf[i]); CHECK(isfinite(buf[i])); }
     if (ptd_model_get_angles(m, buf, n) == PTD_OK)
-        for (i = 0; i < n; i++) CHECK(isfinite(buf[i]));
+        for (i = 0; i < n; i++) { if (!isfinite(buf[i])) fprintf(stderr, "body %d: %g\n", i + 1, buf[i]); CHECK(isfinite(buf[i])); }
+#ifndef FUZZ_SKIP_KNOWN /* reported: a step can return PTD_OK with an infinite acceleration */
     if (ptd_model_get_accelerations(m, buf, n) == PTD_OK)
-        for (i = 0; i < n; i++) CHECK(isfinite(buf[i]));
+        for (i = 0; i < n; i++) { if (!isfinite(buf[i])) fprintf(stderr, "body %d: %g\n", i + 1, buf[i]); CHECK(isfinite(buf[i])); }
+#endif
 }
 
 static void null_calls(void)
@@ -412,6 +419,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             {
                 double t_end = (u8(&s) & 7) ? t + dt : dt;
                 long k0 = n_steps(m);
+                /* an absolute target far ahead (start_time -300, t_end 0) is a long run on request */
+                if (isfinite(t_end) && t_end - t > 0.05 - sim_time) break;
                 TRACE(" [t_end %.17g]", t_end);
                 st = ptd_model_advance(m, t_end); after(m, st);
                 if (st >= 0 && n_steps(m) > k0) check_state(m);
@@ -456,6 +465,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             after(m, ptd_model_get_speeds(m, buf, n));
             after(m, ptd_model_get_speeds(m, NULL, n));
             after(m, ptd_body_get_state(m, b, NULL));
+            after(m, ptd_model_get_torques(m, buf, n));
+            after(m, ptd_body_get_inertia(m, b, &tq));
+            (void)ptd_input_name(m, (ptd_id)k);
+            (void)ptd_model_input_count(m);
+            (void)ptd_model_is_finalized(m);
             (void)ptd_body_name(m, b);
             (void)ptd_element_name(m, e);
             (void)ptd_element_get_kind(m, e);

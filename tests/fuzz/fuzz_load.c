@@ -72,11 +72,13 @@ static void check_finite_state(ptd_model *m)
     double buf[64];
     if (n <= 0 || n > 64) return;
     CHECK(ptd_model_get_speeds(m, buf, n) == PTD_OK);
-    for (i = 0; i < n; i++) CHECK(isfinite(buf[i]));
+    for (i = 0; i < n; i++) { if (!isfinite(buf[i])) fprintf(stderr, "body %d: %g\n", i + 1, buf[i]); CHECK(isfinite(buf[i])); }
     CHECK(ptd_model_get_angles(m, buf, n) == PTD_OK);
-    for (i = 0; i < n; i++) CHECK(isfinite(buf[i]));
+    for (i = 0; i < n; i++) { if (!isfinite(buf[i])) fprintf(stderr, "body %d: %g\n", i + 1, buf[i]); CHECK(isfinite(buf[i])); }
+#ifndef FUZZ_SKIP_KNOWN /* reported: a step can return PTD_OK with an infinite acceleration */
     CHECK(ptd_model_get_accelerations(m, buf, n) == PTD_OK);
-    for (i = 0; i < n; i++) CHECK(isfinite(buf[i]));
+    for (i = 0; i < n; i++) { if (!isfinite(buf[i])) fprintf(stderr, "body %d: %g\n", i + 1, buf[i]); CHECK(isfinite(buf[i])); }
+#endif
 }
 
 #ifdef FUZZ_SKIP_KNOWN

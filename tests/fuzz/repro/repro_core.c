@@ -1,0 +1,185 @@
+/*
+ * Reproducers of the core bugs found by the fuzzing campaign (tests/fuzz/README.md).
+ * Not part of `make test`: each case FAILS until the core is fixed.  Every case runs in a child
+ * process with a time limit, so a hang is reported instead of blocking.
+ *
+ *   cc -std=c99 -O1 -g -Iinclude tests/fuzz/repro/repro_core.c build/libptdyn.a \
+ *      -lklu -lamd -lcolamd -lbtf -lsuitesparseconfig -lm -o build/repro_core
+ *   build/repro_core tests/fuzz/repro          # from the repository root
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "ptdyn.h"
+
+static const char *dir = "tests/fuzz/repro";
+
+static ptd_model *load(const char *file)
+{
+    char path[512], msg[512];
+    ptd_model *m = NULL;
+    snprintf(path, sizeof path, "%s/%s", dir, file);
+    if (ptd_model_load_file(path, NULL, &m, msg, (int)sizeof msg) != PTD_OK) {
+        printf("    cannot load: %s\n", msg);
+        exit(3);
+    }
+    return m;
+}
+
+/* The state after a PTD_OK finalize must be finite (else finalize must fail). */
+static int state_finite_after_finalize(const char *file)
+{
+    ptd_model *m = load(file);
+    double w[16], a[16];
+    int n, i, bad = 0;
+    ptd_status st = ptd_model_finalize(m);
+    if (st != PTD_OK) {
+        printf("    finalize: %s: %s\n", ptd_status_string(st), ptd_model_last_error(m));
+        ptd_model_destroy(m);
+        return 0; /* a clean error is the fixed behaviour */
+    }
+    n = ptd_model_body_count(m);
+    ptd_model_get_speeds(m, w, n);
+    ptd_model_get_accelerations(m, a, n);
+    for (i = 0; i < n; i++) {
+        if (!isfinite(w[i]) || !isfinite(a[i])) {
+            printf("    finalize returned PTD_OK but body %d has speed %g, acceleration %g\n", i + 1, w[i], a[i]);
+            bad = 1;
+        }
+    }
+    ptd_model_destroy(m);
+    return bad;
+}
+
+static int case_speed(void) { return state_finite_after_finalize("core_nonfinite_finalize_speed.ptd"); }
+static int case_nan(void) { return state_finite_after_finalize("core_nonfinite_finalize_nan.ptd"); }
+static int case_accel(void) { return state_finite_after_finalize("core_nonfinite_finalize_accel.ptd"); }
+
+/* A step that returns PTD_OK must leave a finite state (accelerations and element torques too). */
+static int case_after_step(void)
+{
+    ptd_model *m = load("core_nonfinite_after_step.ptd");
+    ptd_body_state bs;
+    ptd_element_state es;
+    ptd_status st = ptd_model_finalize(m);
+    int bad = 0;
+    if (st == PTD_OK) st = ptd_model_step(m, 1e-6);
+    if (st != PTD_OK) {
+        printf("    %s: %s\n", ptd_status_string(st), ptd_model_last_error(m));
+        ptd_model_destroy(m);
+        return 0;
+    }
+    ptd_body_get_state(m, 1, &bs);
+    ptd_element_get_state(m, 1, &es);
+    if (!isfinite(bs.angle) || !isfinite(bs.speed) || !isfinite(bs.acceleration) || !isfinite(es.torque)) {
+        printf("    step returned PTD_OK with angle %g, speed %g, acceleration %g, vehicle torque %g\n", bs.angle, bs.speed,
+               bs.acceleration, es.torque);
+        bad = 1;
+    }
+    ptd_model_destroy(m);
+    return bad;
+}
+
+/* advance must return (PTD_OK or an error) instead of spinning when t + max_step == t. */
+static int case_time_resolution(void)
+{
+    ptd_model *m = load("core_time_resolution_hang.ptd");
+    ptd_status st = ptd_model_finalize(m);
+    if (st == PTD_OK) st = ptd_model_advance(m, 1e15 + 2000.0);
+    printf("    advance returned %s: %s\n", ptd_status_string(st), ptd_model_last_error(m));
+    ptd_model_destroy(m);
+    return 0;
+}
+
+/* The same with a small max_step at a moderate time (1e8 s): the API form of the hang. */
+static int case_time_resolution_api(void)
+{
+    ptd_model_def d = ptd_default_model_def();
+    ptd_model *m = NULL;
+    ptd_body_def b = ptd_default_body_def();
+    ptd_id id;
+    ptd_status st;
+    d.start_time = 1e8;
+    d.max_step = 1e-9;
+    ptd_model_create(&d, &m);
+    ptd_add_body(m, &b, &id);
+    st = ptd_model_finalize(m);
+    if (st == PTD_OK) st = ptd_model_step(m, 0.01);
+    printf("    step returned %s: %s\n", ptd_status_string(st), ptd_model_last_error(m));
+    ptd_model_destroy(m);
+    return 0;
+}
+
+/* Building n bodies costs O(n^2): the name-uniqueness check scans all bodies (and elements). */
+static int case_quadratic_names(void)
+{
+    ptd_model *m = NULL;
+    ptd_body_def b = ptd_default_body_def();
+    char name[32];
+    ptd_id id;
+    int i, n = 100000;
+    struct timespec t0, t1;
+    double s;
+    ptd_model_create(NULL, &m);
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    for (i = 0; i < n; i++) {
+        sprintf(name, "b%d", i);
+        b.name = name;
+        if (ptd_add_body(m, &b, &id) != PTD_OK) break;
+    }
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    s = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+    printf("    %d ptd_add_body calls took %.2f s\n", n, s);
+    ptd_model_destroy(m);
+    return s > 1.0;
+}
+
+typedef struct kase {
+    const char *name;
+    int (*run)(void);
+    int seconds;
+} kase;
+
+int main(int argc, char **argv)
+{
+    static const kase cases[] = {
+        { "finalize leaves speed = inf (inertia=1e308 speed=7)", case_speed, 10 },
+        { "finalize leaves -inf / NaN speeds (dense operator, inf * 0)", case_nan, 10 },
+        { "finalize leaves acceleration = inf (inertia=1e-300)", case_accel, 10 },
+        { "step returns PTD_OK with acceleration -inf (vehicle, huge drag)", case_after_step, 10 },
+        { "advance hangs when t + max_step == t (start_time 1e15)", case_time_resolution, 5 },
+        { "step hangs when t + max_step == t (start_time 1e8, max_step 1e-9)", case_time_resolution_api, 5 },
+        { "ptd_add_body is O(n) per call: 100000 bodies", case_quadratic_names, 60 },
+    };
+    int i, failed = 0;
+    if (argc > 1) dir = argv[1];
+    for (i = 0; i < (int)(sizeof cases / sizeof cases[0]); i++) {
+        pid_t pid;
+        int status = 0, r;
+        printf("[%s]\n", cases[i].name);
+        fflush(stdout);
+        pid = fork();
+        if (pid == 0) {
+            alarm((unsigned)cases[i].seconds);
+            exit(cases[i].run());
+        }
+        waitpid(pid, &status, 0);
+        if (WIFSIGNALED(status)) {
+            r = 1;
+            printf("    %s after %d s limit\n", WTERMSIG(status) == SIGALRM ? "HANG: killed" : "CRASH: signal", cases[i].seconds);
+        } else {
+            r = WEXITSTATUS(status);
+        }
+        printf("    -> %s\n", r ? "FAIL (bug present)" : "ok");
+        failed += r != 0;
+    }
+    printf("%d of %d cases fail\n", failed, (int)(sizeof cases / sizeof cases[0]));
+    return failed ? 1 : 0;
+}
