@@ -272,7 +272,7 @@ static ptd_status rk4(ptd_model *m, double t, double s)
     for (i = 0; i < ne; ++i)
         m->e1[i] = m->e[i] + h6 * (m->now.power[i] + 2.0 * m->stage[1].power[i] + 2.0 * m->stage[2].power[i] + m->stage[3].power[i]);
     for (i = 0; i < n; ++i)
-        if (!PTD_FINITE(m->w1[i]) || !PTD_FINITE(m->q1[i])) {
+        if (!PTD_FINITE(m->w1[i]) || !PTD_FINITE(m->q1[i]) || !PTD_FINITE(k4w[i])) {
             m->eval_left = 0;
             return ptd__fail(m, PTD_ERR_NONFINITE, "body '%s' speed became %g rad/s at t = %g s (non-finite input or unstable model)",
                              m->bodies[i].name, m->w1[i], t + s);
@@ -281,7 +281,12 @@ static ptd_status rk4(ptd_model *m, double t, double s)
      * re-evaluated from the right before the next step (process_knots) */
     st = ptd__evaluate(m, t + s, m->q1, m->w1, &m->trial_end, 1);
     m->eval_left = 0;
-    return st;
+    if (st) return st;
+    for (i = 0; i < n; ++i)
+        if (!PTD_FINITE(m->trial_end.wdot[i]))
+            return ptd__fail(m, PTD_ERR_NONFINITE, "body '%s' acceleration became %g rad/s^2 at t = %g s (non-finite input or unstable model)",
+                             m->bodies[i].name, m->trial_end.wdot[i], t + s);
+    return PTD_OK;
 }
 
 static void swap_eval(ptd__eval *a, ptd__eval *b)
@@ -489,6 +494,10 @@ ptd_status ptd__advance(ptd_model *m, double t_end)
             s = h;
             target = m->t + h;
         }
+        if (!(target > m->t))
+            return ptd__fail(m, PTD_ERR_VALUE,
+                             "max_step %g s is below the time resolution at t = %g s: the time cannot advance (use a larger max_step or an earlier start_time)",
+                             h, m->t);
         st = take_step(m, s, target, &events);
         if (st) return st;
         if (events > m->def.max_events_per_step) {

@@ -207,6 +207,27 @@ static ptd_status cycle_error(ptd_model *m, const char *why)
                      m->t, why, list[0] ? list : "(none changed)");
 }
 
+/* A state or evaluation that is not finite is an error, never a silent PTD_OK. */
+static ptd_status check_finite_state(ptd_model *m)
+{
+    int i;
+    for (i = 0; i < m->n_bodies; ++i) {
+        if (!PTD_FINITE(m->w[i]) || !PTD_FINITE(m->q[i]))
+            return ptd__fail(m, PTD_ERR_NONFINITE, "body '%s': speed %g rad/s, angle %g rad at t = %g s are not finite (extreme inertia, speed or torque values)",
+                             m->bodies[i].name, m->w[i], m->q[i], m->t);
+        if (!PTD_FINITE(m->now.wdot[i]))
+            return ptd__fail(m, PTD_ERR_NONFINITE, "body '%s': acceleration %g rad/s^2 at t = %g s is not finite (extreme inertia, speed or torque values)",
+                             m->bodies[i].name, m->now.wdot[i], m->t);
+    }
+    for (i = 0; i < m->n_rows; ++i)
+        if (!PTD_FINITE(m->now.lambda[i])) {
+            const ptd__element *el = &m->elements[m->rows[i].element];
+            return ptd__fail(m, PTD_ERR_NONFINITE, "%s '%s': constraint torque %g N*m at t = %g s is not finite",
+                             ptd_element_kind_string(el->kind), el->name, m->now.lambda[i], m->t);
+        }
+    return PTD_OK;
+}
+
 ptd_status ptd__modes_consistent(ptd_model *m, int forced_count, const int *forced_sw, int at_knot)
 {
     int it, max_it, k, n_hist = 0, new_lock = 0;
@@ -243,7 +264,7 @@ ptd_status ptd__modes_consistent(ptd_model *m, int forced_count, const int *forc
         if (!st) st = ptd__evaluate(m, m->t, m->q, m->w, &m->now, 1);
         if (st) return st;
     }
-    return PTD_OK;
+    return check_finite_state(m);
 }
 
 /* Resolve AUTO initial modes, check explicit ones against the initial speeds, project the speeds
@@ -256,6 +277,8 @@ ptd_status ptd__modes_initial(ptd_model *m)
     for (i = 0; i < m->n_bodies; ++i)
         if (fabs(m->w[i]) > wmax) wmax = fabs(m->w[i]);
     tol = 1e-6 * (1.0 + wmax);
+    if (!PTD_FINITE(wmax))
+        return ptd__fail(m, PTD_ERR_NONFINITE, "the initial speeds are not finite");
     for (r = 0; r < m->n_fixed; ++r) {
         const ptd__row *row = &m->rows[r];
         double s = 0.0;

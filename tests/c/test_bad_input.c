@@ -232,6 +232,26 @@ static void nonfinite_state_is_reported(void **state)
     ptd_model_destroy(m);
 }
 
+/* Finite but extreme inputs must not give a silent non-finite state, and a time step below the
+ * resolution of the clock must not hang (cases found by fuzzing, tests/fuzz/README.md). */
+static void extreme_values(void **state)
+{
+    ptd_model *m = new_model(1e-3);
+    ptd_model_def d = ptd_default_model_def();
+    (void)state;
+    body(m, "e", 1e308, 7.0);
+    assert_int_equal(ptd_model_finalize(m), PTD_ERR_NONFINITE);
+    expect_message(m, "'e'");
+    ptd_model_destroy(m);
+    d.start_time = 1e15;
+    assert_int_equal(ptd_model_create(&d, &m), PTD_OK);
+    body(m, "a", 1.0, 1.0);
+    OK(m, ptd_model_finalize(m));
+    assert_int_equal(ptd_model_advance(m, 1e15 + 2000.0), PTD_ERR_VALUE);
+    expect_message(m, "time resolution");
+    ptd_model_destroy(m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -244,6 +264,7 @@ int main(void)
         cmocka_unit_test(names_and_bad_defs),
         cmocka_unit_test(inconsistent_initial_state),
         cmocka_unit_test(nonfinite_state_is_reported),
+        cmocka_unit_test(extreme_values),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
