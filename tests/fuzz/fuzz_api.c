@@ -230,7 +230,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     ptd_model *m = NULL;
     ptd_status st;
     tables tb;
-    int nb = 0, ne = 0, ni = 0, op, finalized = 0;
+    int nb = 0, ne = 0, ni = 0, op, finalized = 0, reset_failed = 0;
     double sim_time = 0.0;
     static int once = 0;
     if (!once) { null_calls(); once = 1; }
@@ -398,6 +398,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             break;
         case 17: case 18: {
             double dt = num(&s);
+            if (reset_failed) break;
             if (isfinite(dt) && dt > 0.01) dt = fmod(dt, 0.01);
             if (isfinite(dt) && dt > 0.0 && sim_time + dt > 0.05) break;
             if (isfinite(dt) && dt > 0.0) sim_time += dt;
@@ -412,6 +413,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         }
         case 19: {
             double t = 0.0, dt = num(&s);
+            if (reset_failed) break;
             if (ptd_model_get_time(m, &t) != PTD_OK) t = 0.0;
             if (isfinite(dt) && dt > 0.01) dt = fmod(dt, 0.01);
             if (isfinite(dt) && dt > 0.0 && sim_time + dt > 0.05) break;
@@ -431,6 +433,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         case 20:
             st = ptd_model_reset(m); after(m, st);
             if (st >= 0) check_state_initial(m);
+#ifdef FUZZ_SKIP_KNOWN
+            /* reported: after a failed reset, step returns PTD_OK (or reads entries[-1] of the
+             * factorization cache when cache_capacity = 1) instead of PTD_ERR_PHASE */
+            reset_failed = st < 0;
+#endif
             break;
         case 21: {
             ptd_id in = (ptd_id)ival(&s);
@@ -485,6 +492,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         }
     }
     (void)finalized;
+    (void)reset_failed;
     ptd_model_destroy(m);
     return 0;
 }

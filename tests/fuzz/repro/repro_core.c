@@ -87,6 +87,43 @@ static int case_after_step(void)
     return bad;
 }
 
+/* After a failed reset, stepping must be refused (PTD_ERR_PHASE) until a reset succeeds. */
+static int step_after_failed_reset(int cache_capacity, int gear)
+{
+    ptd_model_def d = ptd_default_model_def();
+    ptd_model *m = NULL;
+    ptd_body_def b = ptd_default_body_def();
+    ptd_id a, b2, e;
+    ptd_status st;
+    d.cache_capacity = cache_capacity;
+    ptd_model_create(&d, &m);
+    if (gear) {
+        ptd_gear_def g = ptd_default_gear_def();
+        b.name = "a"; b.inertia = 1; b.speed = 3; ptd_add_body(m, &b, &a);
+        b.name = "b"; b.inertia = 2; b.speed = 1; ptd_add_body(m, &b, &b2);
+        g.input = a; g.output = b2; g.ratio = 3; ptd_add_gear(m, &g, &e);
+    } else {
+        ptd_clutch_def c = ptd_default_brake_def();
+        b.name = "a"; b.inertia = 1e20; b.speed = 1; ptd_add_body(m, &b, &a);
+        c.a = a; c.faces = 1; c.r_eff = 0.1; c.mu_static = 0.1; c.mu_kinetic = 0.1;
+        c.force = ptd_signal_constant(1000);
+        ptd_add_brake(m, &c, &e);
+    }
+    st = ptd_model_finalize(m);
+    if (st != PTD_OK) { printf("    finalize: %s\n", ptd_model_last_error(m)); ptd_model_destroy(m); return 2; }
+    ptd_body_set_initial(m, a, 0.0, gear ? 100.0 : 0.0);
+    st = ptd_model_reset(m);
+    printf("    reset: %s: %s\n", ptd_status_string(st), ptd_model_last_error(m));
+    if (st == PTD_OK) { ptd_model_destroy(m); return 0; }
+    fflush(stdout);
+    st = ptd_model_step(m, 1e-3);
+    printf("    step after the failed reset: %s\n", ptd_status_string(st));
+    ptd_model_destroy(m);
+    return st == PTD_OK;
+}
+static int case_reset_gear(void) { return step_after_failed_reset(32, 1); }
+static int case_reset_cache1(void) { return step_after_failed_reset(1, 0); }
+
 /* advance must return (PTD_OK or an error) instead of spinning when t + max_step == t. */
 static int case_time_resolution(void)
 {
@@ -154,6 +191,8 @@ int main(int argc, char **argv)
         { "finalize leaves -inf / NaN speeds (dense operator, inf * 0)", case_nan, 10 },
         { "finalize leaves acceleration = inf (inertia=1e-300)", case_accel, 10 },
         { "step returns PTD_OK with acceleration -inf (vehicle, huge drag)", case_after_step, 10 },
+        { "step after a failed reset (gear speeds violated) returns PTD_OK", case_reset_gear, 10 },
+        { "step after a failed reset, cache_capacity 1: reads entries[-1]", case_reset_cache1, 10 },
         { "advance hangs when t + max_step == t (start_time 1e15)", case_time_resolution, 5 },
         { "step hangs when t + max_step == t (start_time 1e8, max_step 1e-9)", case_time_resolution_api, 5 },
         { "ptd_add_body is O(n) per call: 100000 bodies", case_quadratic_names, 60 },
@@ -173,7 +212,10 @@ int main(int argc, char **argv)
         waitpid(pid, &status, 0);
         if (WIFSIGNALED(status)) {
             r = 1;
-            printf("    %s after %d s limit\n", WTERMSIG(status) == SIGALRM ? "HANG: killed" : "CRASH: signal", cases[i].seconds);
+            if (WTERMSIG(status) == SIGALRM)
+                printf("    HANG: killed after the %d s limit\n", cases[i].seconds);
+            else
+                printf("    CRASH: signal %d (%s)\n", WTERMSIG(status), strsignal(WTERMSIG(status)));
         } else {
             r = WEXITSTATUS(status);
         }
