@@ -433,7 +433,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         case 20:
             st = ptd_model_reset(m); after(m, st);
             if (st >= 0) check_state_initial(m);
-#ifdef FUZZ_SKIP_KNOWN
+#if defined(FUZZ_SKIP_KNOWN) || defined(FUZZ_SKIP_RESET)
             /* reported: after a failed reset, step returns PTD_OK (or reads entries[-1] of the
              * factorization cache when cache_capacity = 1) instead of PTD_ERR_PHASE */
             reset_failed = st < 0;
