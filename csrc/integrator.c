@@ -517,6 +517,7 @@ ptd_status ptd__advance(ptd_model *m, double t_end)
 static void load_initial_state(ptd_model *m)
 {
     int i;
+    m->now_valid = 0; /* until the initial modes are consistent and evaluated */
     m->t = m->def.start_time;
     for (i = 0; i < m->n_bodies; ++i) {
         m->q[i] = m->bodies[i].angle0;

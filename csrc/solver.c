@@ -192,7 +192,8 @@ static ptd_status diagnose_singular(ptd_model *m, const ptd__entry *e)
         }
     }
     return ptd__fail(m, PTD_ERR_SINGULAR,
-                     "singular system matrix: the zero-inertia bodies and locks involved are: %s", len ? list : "(none)");
+                     "the system matrix is singular or too badly scaled to solve (reciprocal condition %g): check redundant rigid constraints and extreme inertia ratios; zero-inertia bodies and locks involved: %s",
+                     m->solver->common.rcond, len ? list : "(none)");
 }
 
 static int cmp_terms(const ptd__row *row, int *order)
@@ -430,7 +431,9 @@ ptd_status ptd__solver_select(ptd_model *m)
 ptd_status ptd__solver_solve(ptd_model *m, double *rhs)
 {
     ptd__solver *s = m->solver;
-    ptd__entry *e = &s->entries[s->current];
+    ptd__entry *e;
+    if (s->current < 0) return ptd__fail(m, PTD_ERR_PHASE, "no factorization is current (a previous error): call ptd_model_reset");
+    e = &s->entries[s->current];
     if (s->override) {
         s->n_solve++;
         if (s->override(s->override_ctx, e->dim, e->Ap, e->Ai, e->Ax, rhs) != 0)
@@ -465,8 +468,11 @@ ptd_status ptd__solver_solve(ptd_model *m, double *rhs)
 ptd_status ptd__solver_apply(ptd_model *m, const double *Q, double *wdot, double *lambda)
 {
     ptd__solver *s = m->solver;
-    ptd__entry *e = &s->entries[s->current];
-    int n = m->n_bodies, dim = e->dim, i, k;
+    ptd__entry *e;
+    int n = m->n_bodies, dim, i, k;
+    if (s->current < 0) return ptd__fail(m, PTD_ERR_PHASE, "no factorization is current (a previous error): call ptd_model_reset");
+    e = &s->entries[s->current];
+    dim = e->dim;
     if (e->Gf && !s->override) {
         const double *G = e->Gf;
         const int *fb = m->force_body;

@@ -252,6 +252,41 @@ static void extreme_values(void **state)
     ptd_model_destroy(m);
 }
 
+/* A reset that fails leaves a model that refuses to step until a reset succeeds. */
+static void failed_reset_blocks_stepping(void **state)
+{
+    ptd_model_def d = ptd_default_model_def();
+    ptd_model *m = NULL;
+    ptd_id a, b, g;
+    ptd_gear_def gd = ptd_default_gear_def();
+    ptd_clutch_def cd = ptd_default_brake_def();
+    (void)state;
+    m = new_model(1e-3);
+    a = body(m, "a", 1.0, 0.0);
+    b = body(m, "b", 1.0, 0.0);
+    gd.input = a; gd.output = b; gd.ratio = 3.0;
+    OK(m, ptd_add_gear(m, &gd, &g));
+    OK(m, ptd_model_finalize(m));
+    OK(m, ptd_body_set_initial(m, a, 0.0, 100.0));
+    assert_int_equal(ptd_model_reset(m), PTD_ERR_VALUE);
+    assert_int_equal(ptd_model_step(m, 1e-3), PTD_ERR_PHASE);
+    OK(m, ptd_body_set_initial(m, a, 0.0, 0.0));
+    OK(m, ptd_model_reset(m));
+    OK(m, ptd_model_step(m, 1e-3));
+    ptd_model_destroy(m);
+    /* with a one-entry cache the failed set evicts the only factorization: still no crash */
+    d.cache_capacity = 1;
+    assert_int_equal(ptd_model_create(&d, &m), PTD_OK);
+    a = body(m, "a", 1e20, 1.0);
+    cd.a = a; cd.force = ptd_signal_constant(1000.0);
+    OK(m, ptd_add_brake(m, &cd, &g));
+    OK(m, ptd_model_finalize(m));
+    OK(m, ptd_body_set_initial(m, a, 0.0, 0.0));
+    assert_true(ptd_model_reset(m) < 0);
+    assert_int_equal(ptd_model_step(m, 1e-3), PTD_ERR_PHASE);
+    ptd_model_destroy(m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -265,6 +300,7 @@ int main(void)
         cmocka_unit_test(inconsistent_initial_state),
         cmocka_unit_test(nonfinite_state_is_reported),
         cmocka_unit_test(extreme_values),
+        cmocka_unit_test(failed_reset_blocks_stepping),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
