@@ -51,16 +51,6 @@ ptd_status ptd__two_bodies(ptd_model *m, ptd__element *el, ptd_id a, ptd_id b, i
     return PTD_OK;
 }
 
-static ptd_status finish(ptd_model *m, ptd_status st, ptd_id *out_id)
-{
-    if (st) {
-        ptd__abandon_element(m);
-        return st;
-    }
-    *out_id = ptd__commit_element(m);
-    return *out_id ? PTD_OK : PTD_ERR_NOMEM;
-}
-
 ptd_status ptd_add_joint(ptd_model *m, const ptd_joint_def *def, ptd_id *out_id)
 {
     ptd__element *el;
@@ -71,7 +61,7 @@ ptd_status ptd_add_joint(ptd_model *m, const ptd_joint_def *def, ptd_id *out_id)
     st = ptd__new_element(m, PTD_JOINT, def->name, &el);
     if (st) return st;
     st = ptd__two_bodies(m, el, def->a, def->b, 1);
-    return finish(m, st, out_id);
+    return ptd__finish_element(m, st, out_id);
 }
 
 ptd_status ptd_add_spring(ptd_model *m, const ptd_spring_def *def, ptd_id *out_id)
@@ -90,7 +80,7 @@ ptd_status ptd_add_spring(ptd_model *m, const ptd_spring_def *def, ptd_id *out_i
         st = ptd__fail(m, PTD_ERR_VALUE, "spring '%s': free_angle = %g rad must be finite", el->name, def->free_angle);
     el->p0 = def->stiffness;
     el->p1 = def->free_angle;
-    return finish(m, st, out_id);
+    return ptd__finish_element(m, st, out_id);
 }
 
 ptd_status ptd_add_damper(ptd_model *m, const ptd_damper_def *def, ptd_id *out_id)
@@ -106,7 +96,7 @@ ptd_status ptd_add_damper(ptd_model *m, const ptd_damper_def *def, ptd_id *out_i
     if (!st && (!ptd__finite(def->damping) || def->damping < 0.0))
         st = ptd__fail(m, PTD_ERR_VALUE, "damper '%s': damping = %g N*m*s/rad must be finite and >= 0", el->name, def->damping);
     el->p0 = def->damping;
-    return finish(m, st, out_id);
+    return ptd__finish_element(m, st, out_id);
 }
 
 ptd_status ptd_add_gear(ptd_model *m, const ptd_gear_def *def, ptd_id *out_id)
@@ -132,7 +122,7 @@ ptd_status ptd_add_gear(ptd_model *m, const ptd_gear_def *def, ptd_id *out_id)
         st = ptd__fail(m, PTD_ERR_VALUE, "gear '%s': ratio = %g must be finite and nonzero", el->name, ratio);
     el->p0 = ratio;
     el->n_rows = 1;
-    return finish(m, st, out_id);
+    return ptd__finish_element(m, st, out_id);
 }
 
 ptd_status ptd_add_planetary(ptd_model *m, const ptd_planetary_def *def, ptd_id *out_id)
@@ -160,5 +150,5 @@ ptd_status ptd_add_planetary(ptd_model *m, const ptd_planetary_def *def, ptd_id 
     el->p0 = (double)def->teeth_ring;
     el->p1 = (double)def->teeth_sun;
     el->n_rows = el->d >= 0 ? 2 : 1;
-    return finish(m, st, out_id);
+    return ptd__finish_element(m, st, out_id);
 }

@@ -89,12 +89,7 @@ static ptd_status add_friction(ptd_model *m, const ptd_clutch_def *def, ptd_id *
     if (!st) st = ptd__signal_copy(m, owner, "force", &def->force, &c->force);
     el->user_initial_mode = def->initial_mode;
     el->mode = def->initial_mode;
-    if (st) {
-        ptd__abandon_element(m);
-        return st;
-    }
-    *out_id = ptd__commit_element(m);
-    return *out_id ? PTD_OK : PTD_ERR_NOMEM;
+    return ptd__finish_element(m, st, out_id);
 }
 
 ptd_status ptd_add_clutch(ptd_model *m, const ptd_clutch_def *def, ptd_id *out_id)
@@ -133,12 +128,7 @@ ptd_status ptd_add_one_way_clutch(ptd_model *m, const ptd_one_way_clutch_def *de
     el->free_direction = def->free_direction;
     el->user_initial_mode = def->initial_mode;
     el->mode = def->initial_mode;
-    if (st) {
-        ptd__abandon_element(m);
-        return st;
-    }
-    *out_id = ptd__commit_element(m);
-    return *out_id ? PTD_OK : PTD_ERR_NOMEM;
+    return ptd__finish_element(m, st, out_id);
 }
 
 /* ------------------------------------------------------------------ friction laws */

@@ -189,6 +189,8 @@ const char *ptd__body_label(const ptd_model *m, int body);
 ptd_status ptd__new_element(ptd_model *m, ptd_element_kind kind, const char *name, ptd__element **out);
 ptd_id ptd__commit_element(ptd_model *m);
 void ptd__abandon_element(ptd_model *m);
+ptd_status ptd__finish_element(ptd_model *m, ptd_status st, ptd_id *out_id);
+ptd_status ptd__check_param(ptd_model *m, const char *owner, const char *what, const char *unit, double value, int positive);
 ptd_status ptd__body_ref(ptd_model *m, const char *kind, const char *name, const char *role, ptd_id id, int allow_ground, int *out);
 
 /* signal.c */
@@ -201,6 +203,7 @@ int ptd__signal_knots(const ptd__signal *s, double *out);   /* out may be NULL: 
 ptd_status ptd__table_copy(ptd_model *m, const char *owner, const char *what, int n, const double *x, const double *y, ptd__table *dst);
 void ptd__table_free(ptd_model *m, ptd__table *t);
 double ptd__table_eval(ptd__table *t, double x);
+int ptd__interval(const double *x, int n, double v, int *last);
 /* Two tables with the same abscissae, one interval search. */
 void ptd__table_eval2(ptd__table *a, ptd__table *b, double x, double *ya, double *yb);
 

@@ -452,6 +452,25 @@ ptd_id ptd__commit_element(ptd_model *m)
     return m->n_elements;
 }
 
+/* Commit the started element when st is PTD_OK, else abandon it; the ptd_add_* epilogue. */
+ptd_status ptd__finish_element(ptd_model *m, ptd_status st, ptd_id *out_id)
+{
+    if (st) {
+        ptd__abandon_element(m);
+        return st;
+    }
+    *out_id = ptd__commit_element(m);
+    return *out_id ? PTD_OK : PTD_ERR_NOMEM;
+}
+
+/* A parameter that must be finite and >= 0 (> 0 when positive is set). */
+ptd_status ptd__check_param(ptd_model *m, const char *owner, const char *what, const char *unit, double value, int positive)
+{
+    if (!ptd__finite(value) || value < 0.0 || (positive && value == 0.0))
+        return ptd__fail(m, PTD_ERR_VALUE, "%s: %s = %g %s must be %s", owner, what, value, unit, positive ? "> 0" : ">= 0");
+    return PTD_OK;
+}
+
 /* Abandon the element started by ptd__new_element (frees what it owns). */
 void ptd__abandon_element(ptd_model *m)
 {

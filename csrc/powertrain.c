@@ -44,16 +44,6 @@ ptd_vehicle_def ptd_default_vehicle_def(void)
     return d;
 }
 
-static ptd_status finish(ptd_model *m, ptd_status st, ptd_id *out_id)
-{
-    if (st) {
-        ptd__abandon_element(m);
-        return st;
-    }
-    *out_id = ptd__commit_element(m);
-    return *out_id ? PTD_OK : PTD_ERR_NOMEM;
-}
-
 static void owner_name(char *owner, const char *kind, const char *name)
 {
     strcpy(owner, kind);
@@ -75,7 +65,7 @@ ptd_status ptd_add_torque_source(ptd_model *m, const ptd_torque_source_def *def,
     owner_name(owner, "torque_source", el->name);
     st = ptd__body_ref(m, "torque_source", el->name, "body", def->body, 0, &el->a);
     if (!st) st = ptd__signal_copy(m, owner, "torque", &def->torque, &el->u.source);
-    return finish(m, st, out_id);
+    return ptd__finish_element(m, st, out_id);
 }
 
 ptd_status ptd_add_engine(ptd_model *m, const ptd_engine_def *def, ptd_id *out_id)
@@ -96,7 +86,7 @@ ptd_status ptd_add_engine(ptd_model *m, const ptd_engine_def *def, ptd_id *out_i
     if (!st && (def->n_speeds < 1 || def->n_throttles < 1 || !def->speeds_rpm || !def->throttles || !def->torque))
         st = ptd__fail(m, PTD_ERR_VALUE, "%s: the torque map needs n_speeds >= 1 (%d), n_throttles >= 1 (%d) and its arrays",
                        owner, def->n_speeds, def->n_throttles);
-    if (st) return finish(m, st, out_id);
+    if (st) return ptd__finish_element(m, st, out_id);
     n = def->n_speeds * def->n_throttles;
     for (i = 0; !st && i < def->n_speeds; ++i)
         if (!ptd__finite(def->speeds_rpm[i]) || (i > 0 && !(def->speeds_rpm[i] > def->speeds_rpm[i - 1])))
@@ -108,33 +98,30 @@ ptd_status ptd_add_engine(ptd_model *m, const ptd_engine_def *def, ptd_id *out_i
         if (!ptd__finite(def->torque[i]))
             st = ptd__fail(m, PTD_ERR_VALUE, "%s: torque map entry (throttle %d, speed %d) = %g N*m is not finite",
                            owner, i / def->n_speeds + 1, i % def->n_speeds + 1, def->torque[i]);
-    if (st) return finish(m, st, out_id);
+    if (st) return ptd__finish_element(m, st, out_id);
     e->speeds = (double *)ptd__alloc(m, (size_t)def->n_speeds * sizeof(double));
     e->throttles = (double *)ptd__alloc(m, (size_t)def->n_throttles * sizeof(double));
     e->torque = (double *)ptd__alloc(m, (size_t)n * sizeof(double));
     e->curve = (double *)ptd__alloc(m, (size_t)def->n_speeds * sizeof(double));
     e->curve_valid = 0;
     if (!e->speeds || !e->throttles || !e->torque || !e->curve)
-        return finish(m, ptd__fail(m, PTD_ERR_NOMEM, "%s: out of memory", owner), out_id);
+        return ptd__finish_element(m, ptd__fail(m, PTD_ERR_NOMEM, "%s: out of memory", owner), out_id);
     for (i = 0; i < def->n_speeds; ++i) e->speeds[i] = def->speeds_rpm[i] * PTD_RPM_TO_RAD_S;
     memcpy(e->throttles, def->throttles, (size_t)def->n_throttles * sizeof(double));
     memcpy(e->torque, def->torque, (size_t)n * sizeof(double));
     e->n_speeds = def->n_speeds;
     e->n_throttles = def->n_throttles;
     st = ptd__signal_copy(m, owner, "throttle", &def->throttle, &e->throttle);
-    return finish(m, st, out_id);
+    return ptd__finish_element(m, st, out_id);
 }
 
 /* Locate v in increasing x[0..n): index i and weight f with v = x[i] + f (x[i+1]-x[i]), clamped. */
 static void bracket(const double *x, int n, double v, int *last, int *out_i, double *out_f)
 {
-    int i = *last;
+    int i;
     if (n == 1 || v <= x[0]) { *out_i = 0; *out_f = 0.0; return; }
     if (v >= x[n - 1]) { *out_i = n - 2; *out_f = 1.0; return; }
-    if (i < 0 || i > n - 2) i = 0;
-    while (i > 0 && v < x[i]) --i;
-    while (i < n - 2 && v >= x[i + 1]) ++i;
-    *last = i;
+    i = ptd__interval(x, n, v, last);
     *out_i = i;
     *out_f = (v - x[i]) / (x[i + 1] - x[i]);
 }
@@ -214,7 +201,7 @@ ptd_status ptd_add_torque_converter(ptd_model *m, const ptd_torque_converter_def
     if (!st) st = ptd__table_copy(m, owner, "1/K^2(SR)", n, def->speed_ratio, invp, &el->u.converter.inv_k2);
     if (!st) st = ptd__table_copy(m, owner, "TR(SR)", n, def->speed_ratio, def->torque_ratio, &el->u.converter.torque_ratio);
     if (invp != inv) ptd__free(m, invp);
-    return finish(m, st, out_id);
+    return ptd__finish_element(m, st, out_id);
 }
 
 /* Pump torque absorbed (resisting the pump) and turbine torque delivered, by the rules of the docs:
@@ -261,18 +248,12 @@ ptd_status ptd_add_vehicle(ptd_model *m, const ptd_vehicle_def *def, ptd_id *out
     owner_name(owner, "vehicle", el->name);
     v = &el->u.vehicle;
     st = ptd__body_ref(m, "vehicle", el->name, "wheel", def->wheel, 0, &el->a);
-    if (!st && (!ptd__finite(def->mass) || def->mass <= 0.0))
-        st = ptd__fail(m, PTD_ERR_VALUE, "%s: mass = %g kg must be > 0", owner, def->mass);
-    if (!st && (!ptd__finite(def->radius) || def->radius <= 0.0))
-        st = ptd__fail(m, PTD_ERR_VALUE, "%s: radius = %g m must be > 0", owner, def->radius);
-    if (!st && (!ptd__finite(def->rolling_resistance) || def->rolling_resistance < 0.0))
-        st = ptd__fail(m, PTD_ERR_VALUE, "%s: rolling_resistance = %g must be >= 0", owner, def->rolling_resistance);
-    if (!st && (!ptd__finite(def->air_density) || def->air_density < 0.0))
-        st = ptd__fail(m, PTD_ERR_VALUE, "%s: air_density = %g kg/m^3 must be >= 0", owner, def->air_density);
-    if (!st && (!ptd__finite(def->drag_area) || def->drag_area < 0.0))
-        st = ptd__fail(m, PTD_ERR_VALUE, "%s: drag_area = %g m^2 must be >= 0", owner, def->drag_area);
-    if (!st && (!ptd__finite(def->gravity) || def->gravity < 0.0))
-        st = ptd__fail(m, PTD_ERR_VALUE, "%s: gravity = %g m/s^2 must be >= 0", owner, def->gravity);
+    if (!st) st = ptd__check_param(m, owner, "mass", "kg", def->mass, 1);
+    if (!st) st = ptd__check_param(m, owner, "radius", "m", def->radius, 1);
+    if (!st) st = ptd__check_param(m, owner, "rolling_resistance", "", def->rolling_resistance, 0);
+    if (!st) st = ptd__check_param(m, owner, "air_density", "kg/m^3", def->air_density, 0);
+    if (!st) st = ptd__check_param(m, owner, "drag_area", "m^2", def->drag_area, 0);
+    if (!st) st = ptd__check_param(m, owner, "gravity", "m/s^2", def->gravity, 0);
     v->mass = def->mass;
     v->radius = def->radius;
     v->rolling_resistance = def->rolling_resistance;
@@ -283,7 +264,7 @@ ptd_status ptd_add_vehicle(ptd_model *m, const ptd_vehicle_def *def, ptd_id *out
     v->roll_force = v->mass * v->gravity * v->rolling_resistance;
     v->grade_force = 0.0;
     if (!st) st = ptd__signal_copy(m, owner, "grade", &def->grade, &v->grade);
-    return finish(m, st, out_id);
+    return ptd__finish_element(m, st, out_id);
 }
 
 /* Road torque resisting the wheel [N*m]: r (m g f_r sgn(v) cos(grade) + 1/2 rho CdA v|v| + m g sin(grade)). */

@@ -101,15 +101,21 @@ void ptd__table_free(ptd_model *m, ptd__table *t)
     t->n = 0;
 }
 
-/* Interval i with x[i] <= v < x[i+1], searching from the last one (lookups are local in time). */
+/* Interval i with x[i] <= v < x[i+1] of increasing x[0..n), n >= 2, searching from *last (lookups
+ * are local in time, so this is usually zero or one move). */
+int ptd__interval(const double *x, int n, double v, int *last)
+{
+    int i = *last;
+    if (i < 0 || i > n - 2) i = 0;
+    while (i > 0 && v < x[i]) --i;
+    while (i < n - 2 && v >= x[i + 1]) ++i;
+    *last = i;
+    return i;
+}
+
 static int table_interval(ptd__table *t, double v)
 {
-    int i = t->last;
-    if (i < 0 || i > t->n - 2) i = 0;
-    while (i > 0 && v < t->x[i]) --i;
-    while (i < t->n - 2 && v >= t->x[i + 1]) ++i;
-    t->last = i;
-    return i;
+    return ptd__interval(t->x, t->n, v, &t->last);
 }
 
 /* Piecewise linear, held constant outside the table. */
