@@ -138,7 +138,7 @@ static void run(ptd_model *m)
         check_initial_state(m);
         st = ptd_model_step(m, 1e-3);
         if (st >= 0 && n_steps(m) > k0) check_finite_state(m);
-        else CHECK(ptd_model_last_error(m)[0] != '\0');
+        else if (st < 0) CHECK(ptd_model_last_error(m)[0] != '\0');
     }
 }
 

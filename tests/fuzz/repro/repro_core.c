@@ -124,6 +124,37 @@ static int step_after_failed_reset(int cache_capacity, int gear)
 static int case_reset_gear(void) { return step_after_failed_reset(32, 1); }
 static int case_reset_cache1(void) { return step_after_failed_reset(1, 0); }
 
+/* 100 host steps of 1 ms from a large start time must integrate 0.1 s (w = 100 + 10/2 * 0.1). */
+static int time_eps_case(double start_time)
+{
+    ptd_model_def d = ptd_default_model_def();
+    ptd_model *m = NULL;
+    ptd_body_def b = ptd_default_body_def();
+    ptd_torque_source_def src = ptd_default_torque_source_def();
+    ptd_body_state bs;
+    ptd_model_info info;
+    ptd_id a, e;
+    ptd_status st = PTD_OK;
+    double t0, t1;
+    int j, bad;
+    d.start_time = start_time;
+    ptd_model_create(&d, &m);
+    b.inertia = 2.0; b.speed = 100.0; ptd_add_body(m, &b, &a);
+    src.body = a; src.torque = ptd_signal_constant(10.0); ptd_add_torque_source(m, &src, &e);
+    ptd_model_finalize(m);
+    ptd_model_get_time(m, &t0);
+    for (j = 0; j < 100 && st == PTD_OK; j++) st = ptd_model_step(m, 1e-3);
+    ptd_model_get_time(m, &t1);
+    ptd_body_get_state(m, a, &bs);
+    ptd_model_get_info(m, &info);
+    printf("    start %g: status %s, time +%.9g s, %ld RK4 steps, w = %.9g (exact 100.5)\n", start_time,
+           ptd_status_string(st), t1 - t0, info.n_steps, bs.speed);
+    bad = st == PTD_OK && fabs(bs.speed - 100.5) > 1e-6;
+    ptd_model_destroy(m);
+    return bad;
+}
+static int case_time_eps(void) { return time_eps_case(1.7e9) | time_eps_case(1e8); }
+
 /* advance must return (PTD_OK or an error) instead of spinning when t + max_step == t. */
 static int case_time_resolution(void)
 {
@@ -193,6 +224,7 @@ int main(int argc, char **argv)
         { "step returns PTD_OK with acceleration -inf (vehicle, huge drag)", case_after_step, 10 },
         { "step after a failed reset (gear speeds violated) returns PTD_OK", case_reset_gear, 10 },
         { "step after a failed reset, cache_capacity 1: reads entries[-1]", case_reset_cache1, 10 },
+        { "large start time: step(1e-3) moves the time without integrating", case_time_eps, 10 },
         { "advance hangs when t + max_step == t (start_time 1e15)", case_time_resolution, 5 },
         { "step hangs when t + max_step == t (start_time 1e8, max_step 1e-9)", case_time_resolution_api, 5 },
         { "ptd_add_body is O(n) per call: 100000 bodies", case_quadratic_names, 60 },
