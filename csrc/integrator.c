@@ -45,9 +45,11 @@ static int cmp_double(const void *a, const void *b)
     return x < y ? -1 : x > y ? 1 : 0;
 }
 
+/* Two times closer than a few ulps are the same boundary (a knot at 0.7 and the output time
+ * 7 * 0.1); anything coarser would swallow real substeps at large absolute times. */
 static double eps_time(double t)
 {
-    return 1e-12 * (fabs(t) > 1.0 ? fabs(t) : 1.0);
+    return 4.0 * DBL_EPSILON * (fabs(t) > 1.0 ? fabs(t) : 1.0);
 }
 
 /* Build rows, knots and workspaces; everything the step loop needs is allocated here. */
@@ -477,10 +479,8 @@ ptd_status ptd__advance(ptd_model *m, double t_end)
             st = m->n_switch > 0 ? ptd__modes_consistent(m, 0, NULL, 1) : ptd__refresh(m);
             if (st) return st;
         }
-        if (m->t >= t_end - eps_time(t_end)) {
-            m->t = t_end > m->t ? t_end : m->t;
-            return PTD_OK;
-        }
+        /* integrate every last ulp: snapping the clock forward would lose time at large |t| */
+        if (m->t >= t_end) return PTD_OK;
         b = t_end;
         m->left_time = -DBL_MAX;
         if (m->knot_next < m->n_knots && m->knots[m->knot_next] <= b) {
@@ -491,8 +491,8 @@ ptd_status ptd__advance(ptd_model *m, double t_end)
             s = b - m->t;
             target = b;
         } else {
-            s = h;
             target = m->t + h;
+            s = target - m->t; /* the step the clock really makes (exact): at large |t| it is not h */
         }
         if (!(target > m->t))
             return ptd__fail(m, PTD_ERR_VALUE,
@@ -593,6 +593,8 @@ ptd_status ptd_model_step(ptd_model *m, double dt)
     if (st) return st;
     if (!ptd__finite(dt) || dt < 0.0)
         return ptd__fail(m, PTD_ERR_VALUE, "ptd_model_step: dt = %g s must be finite and >= 0", dt);
+    if (dt > 0.0 && !(m->t + dt > m->t))
+        return ptd__fail(m, PTD_ERR_VALUE, "ptd_model_step: dt = %g s is below the time resolution at t = %g s", dt, m->t);
     st = ptd__advance(m, m->t + dt);
     if (st < 0) m->now_valid = 0;
     return st;

@@ -250,6 +250,27 @@ static void extreme_values(void **state)
     assert_int_equal(ptd_model_advance(m, 1e15 + 2000.0), PTD_ERR_VALUE);
     expect_message(m, "time resolution");
     ptd_model_destroy(m);
+    /* at epoch-style times the clock cannot represent 1 ms exactly; the state must follow the
+     * time the clock really advanced, to the last ulp */
+    d.start_time = 1.7e9;
+    assert_int_equal(ptd_model_create(&d, &m), PTD_OK);
+    {
+        ptd_id a = body(m, "a", 2.0, 100.0), src;
+        ptd_torque_source_def sd = ptd_default_torque_source_def();
+        ptd_body_state bs;
+        double t0, t1;
+        int j;
+        sd.body = a; sd.torque = ptd_signal_constant(10.0);
+        OK(m, ptd_add_torque_source(m, &sd, &src));
+        OK(m, ptd_model_finalize(m));
+        OK(m, ptd_model_get_time(m, &t0));
+        for (j = 0; j < 100; ++j) OK(m, ptd_model_step(m, 1e-3));
+        OK(m, ptd_model_get_time(m, &t1));
+        OK(m, ptd_body_get_state(m, a, &bs));
+        assert_true(t1 - t0 > 0.0999 && t1 - t0 < 0.1001);
+        assert_true(fabs(bs.speed - (100.0 + 5.0 * (t1 - t0))) < 1e-9);
+    }
+    ptd_model_destroy(m);
 }
 
 /* A reset that fails leaves a model that refuses to step until a reset succeeds. */

@@ -147,9 +147,11 @@ static int time_eps_case(double start_time)
     ptd_model_get_time(m, &t1);
     ptd_body_get_state(m, a, &bs);
     ptd_model_get_info(m, &info);
-    printf("    start %g: status %s, time +%.9g s, %ld RK4 steps, w = %.9g (exact 100.5)\n", start_time,
-           ptd_status_string(st), t1 - t0, info.n_steps, bs.speed);
-    bad = st == PTD_OK && fabs(bs.speed - 100.5) > 1e-6;
+    /* the clock at |t| = 1.7e9 cannot represent 1 ms steps exactly (ulp 2.4e-7 s): the state
+     * must match the time the clock really advanced, 100 + 5 (t1 - t0) */
+    printf("    start %g: status %s, time +%.9g s, %ld RK4 steps, w = %.9g (exact for that time %.9g)\n", start_time,
+           ptd_status_string(st), t1 - t0, info.n_steps, bs.speed, 100.0 + 5.0 * (t1 - t0));
+    bad = st == PTD_OK && fabs(bs.speed - (100.0 + 5.0 * (t1 - t0))) > 1e-9;
     ptd_model_destroy(m);
     return bad;
 }
