@@ -25,7 +25,8 @@ typedef struct ptd__entry {
     klu_symbolic *sym;
     klu_numeric *num;
     double *G;               /* dim x n column-major: K^-1 restricted to right-hand sides [Q; 0], or NULL */
-    double *Gf;              /* the columns of G of the force bodies only, packed (dim x n_force_body) */
+    double *Gf;              /* the columns of G of the set's force bodies only, packed (dim x n_fb) */
+    int *fb, n_fb;           /* bodies a force can act on in this set (stuck clutches exert none) */
 } ptd__entry;
 
 struct ptd__solver {
@@ -59,6 +60,7 @@ static void entry_clear(ptd_model *m, ptd__entry *e)
     ptd__free(m, e->Ax);
     ptd__free(m, e->G);
     ptd__free(m, e->Gf);
+    ptd__free(m, e->fb);
     memset(e, 0, sizeof *e);
 }
 
@@ -216,6 +218,9 @@ static void entry_drop_matrix(ptd_model *m, ptd__entry *e)
     if (e->sym) klu_free_symbolic(&e->sym, &s->common);
     ptd__free(m, e->rows); ptd__free(m, e->Ap); ptd__free(m, e->Ai); ptd__free(m, e->Ax); ptd__free(m, e->G);
     ptd__free(m, e->Gf);
+    ptd__free(m, e->fb);
+    e->fb = NULL;
+    e->n_fb = 0;
     e->rows = e->Ap = e->Ai = NULL;
     e->Ax = e->G = e->Gf = NULL;
     for (k = 0; k < m->mask_words; ++k) e->dropped[k] = 0UL;
@@ -378,13 +383,31 @@ static ptd_status build_entry(ptd_model *m, ptd__entry *e)
             memcpy(e->G + (size_t)j * (size_t)dim, col, (size_t)dim * sizeof(double));
         }
         ptd__free(m, col);
-        e->Gf = (double *)ptd__alloc(m, (size_t)dim * (size_t)(m->n_force_body + 1) * sizeof(double));
-        if (!e->Gf) {
-            st = ptd__fail(m, PTD_ERR_NOMEM, "out of memory forming the dense operator");
-            goto done;
+        /* the columns that can meet a nonzero force in this set: a stuck clutch or brake exerts
+         * no force (its torque is a lambda), so its bodies drop out unless another force acts */
+        {
+            int *mark = (int *)ptd__alloc(m, (size_t)(n + 1) * sizeof(int));
+            e->fb = (int *)ptd__alloc(m, (size_t)(n + 1) * sizeof(int));
+            e->Gf = (double *)ptd__alloc(m, (size_t)dim * (size_t)(n + 1) * sizeof(double));
+            if (!mark || !e->fb || !e->Gf) {
+                ptd__free(m, mark);
+                st = ptd__fail(m, PTD_ERR_NOMEM, "out of memory forming the dense operator");
+                goto done;
+            }
+            for (k = 0; k < m->n_force_element; ++k) {
+                const ptd__element *el = &m->elements[m->force_element[k]];
+                if (el->sw >= 0 && bit(e->mask, el->sw)) continue;
+                if (el->a >= 0) mark[el->a] = 1;
+                if (el->b >= 0) mark[el->b] = 1;
+            }
+            e->n_fb = 0;
+            for (j = 0; j < n; ++j) {
+                if (!mark[j]) continue;
+                memcpy(e->Gf + (size_t)e->n_fb * (size_t)dim, e->G + (size_t)j * (size_t)dim, (size_t)dim * sizeof(double));
+                e->fb[e->n_fb++] = j;
+            }
+            ptd__free(m, mark);
         }
-        for (k = 0; k < m->n_force_body; ++k)
-            memcpy(e->Gf + (size_t)k * (size_t)dim, e->G + (size_t)m->force_body[k] * (size_t)dim, (size_t)dim * sizeof(double));
     }
 done:
     ptd__free(m, cand);
@@ -475,8 +498,8 @@ ptd_status ptd__solver_apply(ptd_model *m, const double *Q, double *wdot, double
     dim = e->dim;
     if (e->Gf && !s->override) {
         const double *G = e->Gf;
-        const int *fb = m->force_body;
-        int nfb = m->n_force_body, rows = lambda ? dim : n;
+        const int *fb = e->fb;
+        int nfb = e->n_fb, rows = lambda ? dim : n;
         double *y = lambda ? s->tmp : wdot, *qf = s->tmp + dim;
         for (k = 0; k < nfb; ++k) qf[k] = Q[fb[k]];
         /* register-blocked: four rows at a time accumulate over the force columns in order, so
