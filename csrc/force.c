@@ -38,13 +38,13 @@ void ptd__forces(ptd_model *m, double t, const double *q, const double *w, doubl
         case PTD_BRAKE:
             /* Direction from the mode, never sign(slip): the relative speed may then cross zero
              * inside a step and the lock-up is found as an event (DESIGN.md section 3). */
-            slip = at(w, el->a) - at(w, el->b);
             if (el->mode == PTD_MODE_SLIP_POSITIVE || el->mode == PTD_MODE_SLIP_NEGATIVE) {
+                slip = at(w, el->a) - at(w, el->b);
                 tau = (double)el->mode * ptd__clutch_kinetic(m, el, t, slip);
                 apply_pair(Q, el->a, el->b, tau);
                 power[el->energy] = tau * slip;
             } else {
-                power[el->energy] = 0.0;
+                power[el->energy] = 0.0; /* stuck: its torque is a lambda; open: none */
             }
             break;
         case PTD_TORQUE_SOURCE:

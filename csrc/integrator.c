@@ -273,21 +273,25 @@ static ptd_status rk4(ptd_model *m, double t, double s)
     }
     for (i = 0; i < ne; ++i)
         m->e1[i] = m->e[i] + h6 * (m->now.power[i] + 2.0 * m->stage[1].power[i] + 2.0 * m->stage[2].power[i] + m->stage[3].power[i]);
-    for (i = 0; i < n; ++i)
-        if (!PTD_FINITE(m->w1[i]) || !PTD_FINITE(m->q1[i]) || !PTD_FINITE(k4w[i])) {
-            m->eval_left = 0;
-            return ptd__fail(m, PTD_ERR_NONFINITE, "body '%s' speed became %g rad/s at t = %g s (non-finite input or unstable model)",
-                             m->bodies[i].name, m->w1[i], t + s);
-        }
+
     /* the end evaluation keeps the left limit for the guards; at a knot the state is
      * re-evaluated from the right before the next step (process_knots) */
     st = ptd__evaluate(m, t + s, m->q1, m->w1, &m->trial_end, 1);
     m->eval_left = 0;
     if (st) return st;
-    for (i = 0; i < n; ++i)
-        if (!PTD_FINITE(m->trial_end.wdot[i]))
-            return ptd__fail(m, PTD_ERR_NONFINITE, "body '%s' acceleration became %g rad/s^2 at t = %g s (non-finite input or unstable model)",
-                             m->bodies[i].name, m->trial_end.wdot[i], t + s);
+    {
+        /* x - x is 0 for finite x and NaN otherwise: one branch for the whole state */
+        const double *wd = m->trial_end.wdot;
+        double bad = 0.0;
+        for (i = 0; i < n; ++i) bad += (m->w1[i] - m->w1[i]) + (m->q1[i] - m->q1[i]) + (wd[i] - wd[i]);
+        if (bad != bad) {
+            for (i = 0; i < n; ++i)
+                if (!PTD_FINITE(m->w1[i]) || !PTD_FINITE(m->q1[i]) || !PTD_FINITE(wd[i]))
+                    return ptd__fail(m, PTD_ERR_NONFINITE,
+                                     "body '%s': speed %g rad/s, acceleration %g rad/s^2 at t = %g s are not finite (non-finite input or unstable model)",
+                                     m->bodies[i].name, m->w1[i], wd[i], t + s);
+        }
+    }
     return PTD_OK;
 }
 
