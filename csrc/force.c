@@ -66,7 +66,11 @@ void ptd__forces(ptd_model *m, double t, const double *q, const double *w, doubl
             break;
         }
         case PTD_VEHICLE:
-            tau = ptd__vehicle_road_torque(&el->u.vehicle, w[el->a], ptd__signal_eval(m, &el->u.vehicle.grade, t));
+            /* aero and grade always; rolling resistance as kinetic friction while rolling (its
+             * direction from the mode), as a lambda while the vehicle stands */
+            tau = ptd__vehicle_load_torque(&el->u.vehicle, w[el->a], ptd__signal_eval(m, &el->u.vehicle.grade, t));
+            if (el->mode == PTD_MODE_SLIP_POSITIVE || el->mode == PTD_MODE_SLIP_NEGATIVE)
+                tau += (double)el->mode * ptd__clutch_kinetic(m, el, t, w[el->a]);
             Q[el->a] -= tau;
             break;
         default:

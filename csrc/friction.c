@@ -139,10 +139,22 @@ static double normal_force(ptd_model *m, ptd__element *el, double t)
     return f > 0.0 ? f : 0.0;
 }
 
-/* Static capacity T_s = mu_s * faces * r_eff * F(t) [N*m]. */
+static double vehicle_capacity(ptd_model *m, ptd__element *el, double t)
+{
+    return ptd__vehicle_rolling_capacity(&el->u.vehicle, ptd__signal_eval(m, &el->u.vehicle.grade, t));
+}
+
+double ptd__friction_normal(ptd_model *m, ptd__element *el, double t)
+{
+    if (el->kind == PTD_VEHICLE) return vehicle_capacity(m, el, t);
+    return ptd__signal_eval(m, &el->u.clutch.force, t);
+}
+
+/* Static capacity T_s = mu_s * faces * r_eff * F(t) [N*m] (vehicle: its rolling resistance). */
 double ptd__clutch_capacity(ptd_model *m, ptd__element *el, double t)
 {
     ptd__clutch *c = &el->u.clutch;
+    if (el->kind == PTD_VEHICLE) return vehicle_capacity(m, el, t);
     return c->mu_static * (double)c->faces * c->r_eff * normal_force(m, el, t);
 }
 
@@ -150,14 +162,18 @@ double ptd__clutch_capacity(ptd_model *m, ptd__element *el, double t)
 double ptd__clutch_kinetic(ptd_model *m, ptd__element *el, double t, double slip)
 {
     ptd__clutch *c = &el->u.clutch;
-    double mu = c->mu_table.n > 0 ? ptd__table_eval(&c->mu_table, fabs(slip)) : c->mu_kinetic;
+    double mu;
+    if (el->kind == PTD_VEHICLE) return vehicle_capacity(m, el, t);
+    mu = c->mu_table.n > 0 ? ptd__table_eval(&c->mu_table, fabs(slip)) : c->mu_kinetic;
     return mu * (double)c->faces * c->r_eff * normal_force(m, el, t);
 }
 
 /* Engaged: normal force positive now, or zero now and rising right after (a table knot). */
 int ptd__clutch_engaged(ptd_model *m, ptd__element *el, double t)
 {
-    double f = ptd__signal_eval(m, &el->u.clutch.force, t);
+    double f;
+    if (el->kind == PTD_VEHICLE) return vehicle_capacity(m, el, t) > 0.0;
+    f = ptd__signal_eval(m, &el->u.clutch.force, t);
     if (f > 0.0) return 1;
     return f == 0.0 && ptd__signal_rising_after(m, &el->u.clutch.force, t);
 }

@@ -61,7 +61,7 @@ static ptd_status build_structure(ptd_model *m)
         ptd__element *el = &m->elements[i];
         if (el->kind == PTD_JOINT || el->kind == PTD_GEAR) n_fixed += 1;
         else if (el->kind == PTD_PLANETARY) n_fixed += el->n_rows;
-        else if (el->kind == PTD_CLUTCH || el->kind == PTD_BRAKE || el->kind == PTD_ONE_WAY_CLUTCH) n_switch += 1;
+        else if (PTD_IS_FRICTION(el->kind) || el->kind == PTD_ONE_WAY_CLUTCH) n_switch += 1;
     }
     m->n_fixed = n_fixed;
     m->n_switch = n_switch;
@@ -118,7 +118,7 @@ static ptd_status build_structure(ptd_model *m)
         ptd__element *el = &m->elements[i];
         int b[2];
         double c[2];
-        if (el->kind != PTD_CLUTCH && el->kind != PTD_BRAKE && el->kind != PTD_ONE_WAY_CLUTCH) continue;
+        if (!PTD_IS_FRICTION(el->kind) && el->kind != PTD_ONE_WAY_CLUTCH) continue;
         el->sw = m->n_rows - n_fixed;
         m->switch_element[el->sw] = i;
         b[0] = el->a; b[1] = el->b; c[0] = 1.0; c[1] = -1.0;

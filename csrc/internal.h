@@ -214,7 +214,12 @@ double ptd__clutch_kinetic(ptd_model *m, ptd__element *el, double t, double slip
 int ptd__clutch_engaged(ptd_model *m, ptd__element *el, double t);
 double ptd__engine_torque(ptd__engine *e, double speed, double throttle);
 void ptd__converter_torques(ptd__converter *c, double w_pump, double w_turbine, double *t_pump, double *t_turbine);
-double ptd__vehicle_road_torque(ptd__vehicle *v, double w_wheel, double grade);
+double ptd__vehicle_load_torque(ptd__vehicle *v, double w_wheel, double grade);
+double ptd__vehicle_rolling_capacity(ptd__vehicle *v, double grade);
+/* The quantity whose sign opens/engages a friction element: clutch force F(t), vehicle rolling capacity. */
+double ptd__friction_normal(ptd_model *m, ptd__element *el, double t);
+/* Friction elements: clutch, brake and the vehicle's rolling resistance (not the one-way clutch). */
+#define PTD_IS_FRICTION(kind) ((kind) == PTD_CLUTCH || (kind) == PTD_BRAKE || (kind) == PTD_VEHICLE)
 
 /* solver.c: the only user of klu.h */
 ptd_status ptd__solver_create(ptd_model *m);

@@ -697,6 +697,12 @@ ptd_status ptd_element_get_state(const ptd_model *m, ptd_id element, ptd_element
         out->slip = body_speed(m, el->a) - body_speed(m, el->b);
         out->torque = el->tau;
         break;
+    case PTD_VEHICLE:
+        /* road torque resisting the wheel; at rest the rolling part is the lock's lambda */
+        out->slip = body_speed(m, el->a);
+        out->capacity = ptd__clutch_capacity((ptd_model *)m, (ptd__element *)el, m->t);
+        out->torque = el->tau + (el->mode == PTD_MODE_STUCK ? m->now.lambda[m->n_fixed + el->sw] : 0.0);
+        break;
     default:
         out->torque = el->tau;
         break;
@@ -813,7 +819,7 @@ int ptd_element_get_kind(const ptd_model *m, ptd_id element)
 int ptd_element_has_mode(const ptd_model *m, ptd_id element)
 {
     int k = ptd_element_get_kind(m, element);
-    return k == PTD_CLUTCH || k == PTD_BRAKE || k == PTD_ONE_WAY_CLUTCH;
+    return PTD_IS_FRICTION(k) || k == PTD_ONE_WAY_CLUTCH;
 }
 
 ptd_status ptd_body_get_inertia(const ptd_model *m, ptd_id body, double *out)

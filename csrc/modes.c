@@ -68,10 +68,10 @@ void ptd__guards(ptd_model *m, double t, const double *w, const ptd__eval *ev, d
         case PTD_MODE_SLIP_NEGATIVE:
             g[2 * k] = (double)el->mode * slip;
             m->g_thr[2 * k] = thr;
-            g[2 * k + 1] = ptd__signal_eval(m, &el->u.clutch.force, t);
+            g[2 * k + 1] = ptd__friction_normal(m, el, t);
             break;
         default: /* open */
-            g[2 * k] = -ptd__signal_eval(m, &el->u.clutch.force, t);
+            g[2 * k] = -ptd__friction_normal(m, el, t);
             break;
         }
     }

@@ -5,9 +5,6 @@
 #include "internal.h"
 
 #define PTD_RPM_TO_RAD_S 0.10471975511965977462 /* 2 pi / 60 */
-/* Below this road speed [m/s] rolling resistance fades linearly to zero, so a vehicle at rest
- * is not pushed backwards by sgn(0) and the integrator does not chatter around v = 0. */
-#define PTD_ROLLING_SPEED_EPS 1e-3
 
 ptd_status ptd__two_bodies(ptd_model *m, ptd__element *el, ptd_id a, ptd_id b, int allow_ground_b);
 
@@ -260,6 +257,7 @@ ptd_status ptd_add_vehicle(ptd_model *m, const ptd_vehicle_def *def, ptd_id *out
     v->air_density = def->air_density;
     v->drag_area = def->drag_area;
     v->gravity = def->gravity;
+    el->user_initial_mode = el->mode = PTD_MODE_AUTO;
     v->last_grade = 0.0;
     v->roll_force = v->mass * v->gravity * v->rolling_resistance;
     v->grade_force = 0.0;
@@ -267,19 +265,29 @@ ptd_status ptd_add_vehicle(ptd_model *m, const ptd_vehicle_def *def, ptd_id *out
     return ptd__finish_element(m, st, out_id);
 }
 
-/* Road torque resisting the wheel [N*m]: r (m g f_r sgn(v) cos(grade) + 1/2 rho CdA v|v| + m g sin(grade)). */
-double ptd__vehicle_road_torque(ptd__vehicle *v, double w_wheel, double grade)
+static void vehicle_grade(ptd__vehicle *v, double grade)
 {
-    double speed = v->radius * w_wheel;
-    double roll, s;
     if (grade != v->last_grade) {
         v->last_grade = grade;
         v->roll_force = v->mass * v->gravity * v->rolling_resistance * cos(grade);
         v->grade_force = v->mass * v->gravity * sin(grade);
     }
-    roll = v->roll_force;
-    if (speed > PTD_ROLLING_SPEED_EPS) s = 1.0;
-    else if (speed < -PTD_ROLLING_SPEED_EPS) s = -1.0;
-    else s = speed / PTD_ROLLING_SPEED_EPS;
-    return v->radius * (roll * s + 0.5 * v->air_density * v->drag_area * speed * fabs(speed) + v->grade_force);
+}
+
+/* The smooth part of the road torque resisting the wheel [N*m]: r (1/2 rho CdA v|v| + m g sin(grade)).
+ * Rolling resistance is a Coulomb friction to the ground (ptd__vehicle_rolling_capacity): the
+ * vehicle is a switchable element, stuck at rest while the demand is below it. */
+double ptd__vehicle_load_torque(ptd__vehicle *v, double w_wheel, double grade)
+{
+    double speed = v->radius * w_wheel;
+    vehicle_grade(v, grade);
+    return v->radius * (0.5 * v->air_density * v->drag_area * speed * fabs(speed) + v->grade_force);
+}
+
+/* Rolling resistance torque r m g f_r cos(grade) [N*m]: kinetic while rolling, the static
+ * capacity at rest (no separate static coefficient for tyres). */
+double ptd__vehicle_rolling_capacity(ptd__vehicle *v, double grade)
+{
+    vehicle_grade(v, grade);
+    return v->radius * (v->roll_force > 0.0 ? v->roll_force : 0.0);
 }

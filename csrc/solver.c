@@ -396,7 +396,8 @@ static ptd_status build_entry(ptd_model *m, ptd__entry *e)
             }
             for (k = 0; k < m->n_force_element; ++k) {
                 const ptd__element *el = &m->elements[m->force_element[k]];
-                if (el->sw >= 0 && bit(e->mask, el->sw)) continue;
+                /* a stuck clutch or brake exerts no force; a stuck vehicle still has grade and aero */
+                if (el->sw >= 0 && el->kind != PTD_VEHICLE && bit(e->mask, el->sw)) continue;
                 if (el->a >= 0) mark[el->a] = 1;
                 if (el->b >= 0) mark[el->b] = 1;
             }

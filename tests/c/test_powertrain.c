@@ -137,15 +137,77 @@ static void vehicle_road_load_and_standstill(void **state)
     assert_true(bs.speed == 0.0);
     ptd_model_destroy(m);
 
-    /* coasting down to rest: the speed decays to zero and does not turn negative */
+    /* coasting down to rest without aero: w(t) = w0 - T_rr t / J_eff, stops exactly at
+     * t* = J_eff w0 / T_rr (an event), then stays at rest */
     m = new_model(1e-3);
     w = body(m, "wheel", J, 2.0);
     vd.wheel = w;
+    vd.drag_area = 0.0;
     OK(m, ptd_add_vehicle(m, &vd, &id));
     OK(m, ptd_model_finalize(m));
     OK(m, ptd_model_advance(m, 60.0));
     OK(m, ptd_body_get_state(m, w, &bs));
-    assert_true(bs.speed >= 0.0 && bs.speed < 1e-2);
+    assert_true(fabs(bs.speed) < 1e-12);
+    {
+        ptd_event ev;
+        double Jeff = J + m_v * r * r, Trr = r * m_v * g * fr;
+        assert_int_equal(last_event_of(m, id, &ev, 0), id);
+        assert_int_equal(ev.from, PTD_MODE_SLIP_POSITIVE);
+        assert_int_equal(ev.to, PTD_MODE_STUCK);
+        assert_true(fabs(ev.time - Jeff * 2.0 / Trr) < 1e-9);
+        OK(m, ptd_element_get_state(m, id, &es));
+        assert_int_equal(es.mode, PTD_MODE_STUCK);
+        assert_true(fabs(es.torque) < 1e-9); /* nothing pushes it: the lock carries nothing */
+    }
+    ptd_model_destroy(m);
+}
+
+/* Launch from rest: a drive torque ramp R t holds the vehicle until it reaches the rolling
+ * resistance r m g f_r, then w(t) = (R (t^2 - tb^2)/2 - T_rr (t - tb)) / J_eff (no aero). */
+static void vehicle_launch_from_rest(void **state)
+{
+    const double m_v = 1000.0, r = 0.3, fr = 0.012, g = 9.81, J = 2.0, R = 40.0;
+    const double Trr = r * m_v * g * fr, Jeff = J + m_v * r * r, tb = Trr / R;
+    ptd_model *m = new_model(1e-3);
+    ptd_id w = body(m, "wheel", J, 0.0), id, src;
+    ptd_vehicle_def vd = ptd_default_vehicle_def();
+    ptd_torque_source_def sd = ptd_default_torque_source_def();
+    ptd_element_state es;
+    ptd_body_state bs;
+    ptd_event ev;
+    double t_end = tb + 0.7;
+    (void)state;
+    vd.wheel = w; vd.mass = m_v; vd.radius = r; vd.rolling_resistance = fr; vd.drag_area = 0.0; vd.gravity = g;
+    OK(m, ptd_add_vehicle(m, &vd, &id));
+    sd.body = w; sd.torque = ptd_signal_ramp(0.0, 100.0, 0.0, 100.0 * R);
+    OK(m, ptd_add_torque_source(m, &sd, &src));
+    OK(m, ptd_model_finalize(m));
+    OK(m, ptd_model_advance(m, 0.5 * tb));
+    OK(m, ptd_body_get_state(m, w, &bs));
+    OK(m, ptd_element_get_state(m, id, &es));
+    assert_true(bs.speed == 0.0);                        /* held exactly: no creep */
+    assert_int_equal(es.mode, PTD_MODE_STUCK);
+    assert_true(rel_err(es.torque, R * 0.5 * tb) < 1e-12); /* the road holds the whole demand */
+    assert_true(rel_err(es.capacity, Trr) < 1e-14);
+    OK(m, ptd_model_advance(m, t_end));
+    assert_int_equal(last_event_of(m, id, &ev, 0), id);
+    assert_int_equal(ev.to, PTD_MODE_SLIP_POSITIVE);
+    assert_true(fabs(ev.time - tb) < 1e-9);
+    OK(m, ptd_body_get_state(m, w, &bs));
+    assert_true(rel_err(bs.speed, (0.5 * R * (t_end * t_end - tb * tb) - Trr * (t_end - tb)) / Jeff) < 1e-9);
+    ptd_model_destroy(m);
+
+    /* on a grade steeper than the rolling resistance it breaks away backwards at once */
+    m = new_model(1e-3);
+    w = body(m, "wheel", J, 0.0);
+    vd.wheel = w; vd.grade = ptd_signal_constant(0.05);
+    OK(m, ptd_add_vehicle(m, &vd, &id));
+    OK(m, ptd_model_finalize(m));
+    OK(m, ptd_model_advance(m, 1.0));
+    OK(m, ptd_body_get_state(m, w, &bs));
+    OK(m, ptd_element_get_state(m, id, &es));
+    assert_int_equal(es.mode, PTD_MODE_SLIP_NEGATIVE);
+    assert_true(rel_err(bs.speed, -r * m_v * g * (sin(0.05) - fr * cos(0.05)) * 1.0 / Jeff) < 1e-9);
     ptd_model_destroy(m);
 }
 
@@ -155,6 +217,7 @@ int main(void)
         cmocka_unit_test(engine_map),
         cmocka_unit_test(torque_converter),
         cmocka_unit_test(vehicle_road_load_and_standstill),
+        cmocka_unit_test(vehicle_launch_from_rest),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
