@@ -68,9 +68,13 @@ void ptd__forces(ptd_model *m, double t, const double *q, const double *w, doubl
         case PTD_VEHICLE:
             /* aero and grade always; rolling resistance as kinetic friction while rolling (its
              * direction from the mode), as a lambda while the vehicle stands */
-            tau = ptd__vehicle_load_torque(&el->u.vehicle, w[el->a], ptd__signal_eval(m, &el->u.vehicle.grade, t));
-            if (el->mode == PTD_MODE_SLIP_POSITIVE || el->mode == PTD_MODE_SLIP_NEGATIVE)
-                tau += (double)el->mode * ptd__clutch_kinetic(m, el, t, w[el->a]);
+            {
+                ptd__vehicle *v = &el->u.vehicle;
+                double grade = ptd__signal_eval(m, &v->grade, t);
+                tau = ptd__vehicle_load_torque(v, w[el->a], grade);
+                if (el->mode == PTD_MODE_SLIP_POSITIVE || el->mode == PTD_MODE_SLIP_NEGATIVE)
+                    tau += (double)el->mode * ptd__vehicle_rolling_capacity(v, grade);
+            }
             Q[el->a] -= tau;
             break;
         default:

@@ -501,15 +501,15 @@ ptd_status ptd__solver_apply(ptd_model *m, const double *Q, double *wdot, double
         const double *G = e->Gf;
         const int *fb = e->fb;
         int nfb = e->n_fb, rows = lambda ? dim : n;
-        double *y = lambda ? s->tmp : wdot, *qf = s->tmp + dim;
-        for (k = 0; k < nfb; ++k) qf[k] = Q[fb[k]];
-        /* register-blocked: four rows at a time accumulate over the force columns in order, so
-         * every y[i] is the same sum as a plain loop; the inner stages need only n rows */
+        double *y = lambda ? s->tmp : wdot;
+        /* register-blocked: four (then two, then one) rows at a time accumulate over the force
+         * columns in order, so every y[i] is the same sum as a plain loop; the inner stages need
+         * only the n acceleration rows */
         for (i = 0; i + 4 <= rows; i += 4) {
             double a0 = 0.0, a1 = 0.0, a2 = 0.0, a3 = 0.0;
             const double *g = G + i;
             for (k = 0; k < nfb; ++k, g += dim) {
-                double qk = qf[k];
+                double qk = Q[fb[k]];
                 a0 += g[0] * qk;
                 a1 += g[1] * qk;
                 a2 += g[2] * qk;
@@ -517,10 +517,21 @@ ptd_status ptd__solver_apply(ptd_model *m, const double *Q, double *wdot, double
             }
             y[i] = a0; y[i + 1] = a1; y[i + 2] = a2; y[i + 3] = a3;
         }
-        for (; i < rows; ++i) {
+        if (i + 2 <= rows) {
+            double a0 = 0.0, a1 = 0.0;
+            const double *g = G + i;
+            for (k = 0; k < nfb; ++k, g += dim) {
+                double qk = Q[fb[k]];
+                a0 += g[0] * qk;
+                a1 += g[1] * qk;
+            }
+            y[i] = a0; y[i + 1] = a1;
+            i += 2;
+        }
+        if (i < rows) {
             double a0 = 0.0;
             const double *g = G + i;
-            for (k = 0; k < nfb; ++k, g += dim) a0 += g[0] * qf[k];
+            for (k = 0; k < nfb; ++k, g += dim) a0 += g[0] * Q[fb[k]];
             y[i] = a0;
         }
         s->n_operator++;
