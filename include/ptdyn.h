@@ -230,7 +230,7 @@ typedef struct ptd_planetary_def {
 } ptd_planetary_def;
 /** Default planetary set. */
 ptd_planetary_def ptd_default_planetary_def(void);
-/** Add a planetary set; tau = torque delivered by the sun into the set [N*m] (ring -k tau... see docs). */
+/** Add a planetary set; tau = torque delivered by the sun into the set [N*m]; the set applies -tau, -k tau, (1+k) tau to sun, ring, carrier. */
 ptd_status ptd_add_planetary(ptd_model *model, const ptd_planetary_def *def, ptd_id *out_id);
 
 /** Multi-plate clutch between a and b, or brake (b = PTD_GROUND). */
