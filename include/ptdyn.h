@@ -360,8 +360,8 @@ typedef struct ptd_body_state {
 typedef struct ptd_element_state {
     double torque;        /* transmitted torque tau [N*m] (lambda for constraints, computed torque for forces) */
     ptd_mode mode;        /* PTD_MODE_NONE for elements without modes */
-    double slip;          /* relative speed w_a - w_b [rad/s] (clutches, one-way clutches, joints; else 0) */
-    double capacity;      /* static torque capacity now [N*m] (clutches, brakes; else 0) */
+    double slip;          /* relative speed w_a - w_b [rad/s] (clutches, one-way clutches, joints, springs, dampers; vehicle: wheel speed; else 0) */
+    double capacity;      /* static torque capacity now [N*m] (clutches, brakes; vehicle: rolling resistance; else 0) */
     double energy;        /* energy dissipated so far [J] (clutches, brakes, dampers, converter) */
 } ptd_element_state;
 
