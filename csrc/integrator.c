@@ -566,10 +566,13 @@ ptd_status ptd_model_finalize(ptd_model *m)
 
 ptd_status ptd_model_reset(ptd_model *m)
 {
+    ptd_status st;
     if (!m) return PTD_ERR_ARGUMENT;
     if (!m->finalized) return ptd__fail(m, PTD_ERR_PHASE, "ptd_model_reset: the model is not finalized");
     load_initial_state(m);
-    return ptd__modes_initial(m);
+    st = ptd__modes_initial(m);
+    if (st < 0) m->now_valid = 0; /* a half-initialized state must not be stepped */
+    return st;
 }
 
 static ptd_status check_stepping(ptd_model *m)

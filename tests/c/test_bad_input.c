@@ -306,6 +306,15 @@ static void failed_reset_blocks_stepping(void **state)
     assert_true(ptd_model_reset(m) < 0);
     assert_int_equal(ptd_model_step(m, 1e-3), PTD_ERR_PHASE);
     ptd_model_destroy(m);
+    /* a reset that fails after the modes were evaluated (non-finite state) blocks stepping too,
+     * even a step of zero length (found by fuzzing) */
+    m = new_model(1e-3);
+    a = body(m, "a", 1.7976931348623157e308, 0.001);
+    OK(m, ptd_model_finalize(m));
+    OK(m, ptd_body_set_initial(m, a, 2.0, 1.7976931348623157e308));
+    assert_int_equal(ptd_model_reset(m), PTD_ERR_NONFINITE); /* M w overflows */
+    assert_int_equal(ptd_model_step(m, 0.0), PTD_ERR_PHASE);
+    ptd_model_destroy(m);
 }
 
 int main(void)
