@@ -78,12 +78,12 @@ $(BUILD)/tests/%: tests/c/%.c $(TEST_SUPPORT) $(wildcard tests/c/*.h) $(BUILD)/l
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_TEST) $< $(TEST_SUPPORT) $(BUILD)/libptdyn.a -lcmocka $(LDLIBS_CORE) -o $@
 
-# Modelica shim (csrc/modelica, outside the core build).  MODELICA_INC is where
+# Modelica shim (modelica/PtDyn/Resources/C-Sources, outside the core build).  MODELICA_INC is where
 # ModelicaUtilities.h is found: the test stub by default (its declarations are those of the
 # Modelica Standard Library header), or a Modelica tool's include folder.
 MODELICA_STUB := tests/c/modelica_stub
 MODELICA_INC  ?= $(MODELICA_STUB)
-MODELICA_SRC  := csrc/modelica/ptdyn_modelica.c
+MODELICA_SRC  := modelica/PtDyn/Resources/C-Sources/ptdyn_modelica.c
 MODELICA_DEPS := $(MODELICA_SRC) include/ptdyn_modelica.h include/ptdyn.h $(MODELICA_INC)/ModelicaUtilities.h
 
 $(BUILD)/obj/modelica/ptdyn_modelica.o: $(MODELICA_DEPS) | $(BUILD)/.deps-apt

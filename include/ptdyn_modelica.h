@@ -3,7 +3,7 @@
  *
  * The Modelica package modelica/PtDyn declares `PtDyn.Transmission extends ExternalObject`
  * with ptdyn_mo_constructor / ptdyn_mo_destructor and wraps the other functions.  The
- * implementation, csrc/modelica/ptdyn_modelica.c, is the only ptdyn code that calls
+ * implementation, modelica/PtDyn/Resources/C-Sources/ptdyn_modelica.c, is the only ptdyn code that calls
  * ModelicaUtilities.h; it is linked into the Modelica tool's simulation executable
  * (library ptdyn_modelica, then ptdyn and SuiteSparse KLU), and the core never sees it.
  *

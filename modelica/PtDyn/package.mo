@@ -269,7 +269,7 @@ and outputs for chosen speeds, torques and modes.</li>
 </ul>
 <h4>Building the C libraries</h4>
 <p>In the ptdyn repository, <code>make modelica</code> builds libptdyn_modelica.a (the external
-functions, csrc/modelica/ptdyn_modelica.c) and libptdyn.a and copies them to
+functions, modelica/PtDyn/Resources/C-Sources/ptdyn_modelica.c) and libptdyn.a and copies them to
 Resources/Library/linux64.  SuiteSparse KLU (klu, amd, colamd, btf, suitesparseconfig) must be
 installed where the linker finds it (Debian: libsuitesparse-dev).  The header is found through
 Resources/Include (a link to include/ptdyn_modelica.h).  Other platforms need the libraries built

@@ -1,4 +1,4 @@
-/* Tests of the Modelica external functions (csrc/modelica/ptdyn_modelica.c) without a Modelica
+/* Tests of the Modelica external functions (modelica/PtDyn/Resources/C-Sources/ptdyn_modelica.c) without a Modelica
  * tool: ModelicaFormatError comes from the stub in tests/c/modelica_stub, which longjmps back
  * here.  Run from the repository root (model paths are relative to it). */
 #include <stdarg.h>

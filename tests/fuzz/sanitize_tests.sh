@@ -18,7 +18,7 @@ for t in tests/c/test_*.c; do
     n=$(basename "$t" .c)
     extra=""
     if [ "$n" = test_modelica ]; then
-        extra="-Itests/c/modelica_stub csrc/modelica/ptdyn_modelica.c tests/c/modelica_stub/ModelicaUtilities.c"
+        extra="-Itests/c/modelica_stub modelica/PtDyn/Resources/C-Sources/ptdyn_modelica.c tests/c/modelica_stub/ModelicaUtilities.c"
     fi
     if ! $CC -std=c99 $SAN $INC $t tests/c/support.c $extra "$OUT/libptdyn_san.a" -lcmocka $LIBS -o "$OUT/tests/$n"; then
         echo "BUILD FAILED: $n"; fail=1; continue

@@ -2,7 +2,7 @@
  * ModelicaUtilities.h -- test stub of the Modelica tool's utility functions (the subset ptdyn
  * uses), declared as in the Modelica Standard Library header of the same name.  Inside a
  * Modelica tool the tool's own header and implementation are used instead; the declarations
- * are the same, so csrc/modelica/ptdyn_modelica.c compiles against either.
+ * are the same, so modelica/PtDyn/Resources/C-Sources/ptdyn_modelica.c compiles against either.
  *
  * The stub implementation (ModelicaUtilities.c beside this file) formats the message of
  * ModelicaError / ModelicaFormatError into a buffer and longjmps to a jmp_buf the test arms

@@ -3,7 +3,7 @@
  *
  * The one file of ptdyn that calls ModelicaUtilities.h (the Modelica tool's header, or the
  * test stub in tests/c/modelica_stub).  It uses only the public API (ptdyn.h), so it is built
- * apart from the core: it lives in csrc/modelica/, which the core build (csrc/<name>.c only) skips.
+ * apart from the core: it lives in modelica/PtDyn/Resources/C-Sources/, which the core build (csrc/<name>.c only) skips.
  *
  * ModelicaFormatError does not return (the tool longjmps or exits): before every call to it,
  * whatever this call allocated is freed and the object is left consistent, so that the tool
