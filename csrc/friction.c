@@ -57,12 +57,9 @@ static ptd_status add_friction(ptd_model *m, const ptd_clutch_def *def, ptd_id *
     strcat(owner, "'");
     if (!st && def->faces < 1)
         st = ptd__fail(m, PTD_ERR_VALUE, "%s: faces = %d must be >= 1", owner, def->faces);
-    if (!st && (!ptd__finite(def->r_eff) || def->r_eff <= 0.0))
-        st = ptd__fail(m, PTD_ERR_VALUE, "%s: r_eff = %g m must be > 0", owner, def->r_eff);
-    if (!st && (!ptd__finite(def->mu_static) || def->mu_static < 0.0))
-        st = ptd__fail(m, PTD_ERR_VALUE, "%s: mu_static = %g must be finite and >= 0", owner, def->mu_static);
-    if (!st && def->n_mu_points == 0 && (!ptd__finite(def->mu_kinetic) || def->mu_kinetic < 0.0))
-        st = ptd__fail(m, PTD_ERR_VALUE, "%s: mu_kinetic = %g must be finite and >= 0", owner, def->mu_kinetic);
+    if (!st) st = ptd__check_param(m, owner, "r_eff", "m", def->r_eff, 1);
+    if (!st) st = ptd__check_param(m, owner, "mu_static", "", def->mu_static, 0);
+    if (!st && def->n_mu_points == 0) st = ptd__check_param(m, owner, "mu_kinetic", "", def->mu_kinetic, 0);
     if (!st && def->n_mu_points < 0)
         st = ptd__fail(m, PTD_ERR_VALUE, "%s: n_mu_points = %d must be >= 0", owner, def->n_mu_points);
     if (!st && !valid_clutch_mode(def->initial_mode))
@@ -175,5 +172,5 @@ int ptd__clutch_engaged(ptd_model *m, ptd__element *el, double t)
     if (el->kind == PTD_VEHICLE) return vehicle_capacity(m, el, t) > 0.0;
     f = ptd__signal_eval(m, &el->u.clutch.force, t);
     if (f > 0.0) return 1;
-    return f == 0.0 && ptd__signal_rising_after(m, &el->u.clutch.force, t);
+    return f == 0.0 && ptd__signal_rising_after(&el->u.clutch.force, t);
 }

@@ -189,9 +189,8 @@ static ptd_status build_structure(ptd_model *m)
     m->mask_words = n_switch / (int)(8 * sizeof(unsigned long)) + 1;
     m->mask = (unsigned long *)ptd__alloc(m, (size_t)m->mask_words * sizeof(unsigned long));
     m->mode_save = (int *)ptd__alloc(m, (size_t)(n_switch + 1) * sizeof(int));
-    m->forced = (int *)ptd__alloc(m, (size_t)(n_switch + 1) * sizeof(int));
     m->log = (ptd_event *)ptd__alloc(m, (size_t)m->def.event_log_capacity * sizeof(ptd_event));
-    if (!m->mask || !m->mode_save || !m->forced || !m->log) return ptd__fail(m, PTD_ERR_NOMEM, "out of memory in finalize");
+    if (!m->mask || !m->mode_save || !m->log) return ptd__fail(m, PTD_ERR_NOMEM, "out of memory in finalize");
 
     m->q = vec(m, n, &ok); m->w = vec(m, n, &ok); m->e = vec(m, m->n_energy, &ok);
     m->qs = vec(m, n, &ok);
@@ -371,10 +370,10 @@ static ptd_status locate(ptd_model *m, double t0, double s, double *out_s)
     return PTD_OK;
 }
 
-/* The switchables whose guard crossed at the located time, with the mode each is forced into. */
-static int forced_transitions(ptd_model *m, double t, int *forced)
+/* Switch every element whose guard crossed at the located time into the mode its event implies. */
+static void forced_transitions(ptd_model *m, double t)
 {
-    int k, nf = 0;
+    int k;
     for (k = 0; k < m->n_switch; ++k) {
         ptd__element *el = &m->elements[m->switch_element[k]];
         int main_cross = m->g_cand[2 * k] && crossed(m->g_lo[2 * k], m->g_hi[2 * k]);
@@ -396,9 +395,7 @@ static int forced_transitions(ptd_model *m, double t, int *forced)
             to = ptd__clutch_engaged(m, el, t) ? PTD_MODE_STUCK : PTD_MODE_OPEN;
         }
         el->mode = to;
-        forced[nf++] = k;
     }
-    return nf;
 }
 
 /* One step of length s ending at target (exactly, when no event interrupts it). */
@@ -440,11 +437,9 @@ static ptd_status take_step(ptd_model *m, double s, double target, long *events)
     if (st) return st;
     accept_trial(m, s_event >= s ? target : t0 + s_event);
     m->n_steps++;
-    for (j = 0; j < m->n_switch; ++j) m->mode_save[j] = (int)m->elements[m->switch_element[j]].mode;
-    {
-        int nf = forced_transitions(m, m->t, m->forced);
-        st = ptd__modes_consistent(m, nf, m->forced, 0);
-    }
+    ptd__modes_save(m);
+    forced_transitions(m, m->t);
+    st = ptd__modes_consistent(m);
     if (st) return st;
     *events += 1;
     return PTD_OK;
@@ -467,10 +462,9 @@ ptd_status ptd__advance(ptd_model *m, double t_end)
     int at_knot;
     if (m->inputs_changed) {
         /* an external signal jumped between host steps: a time event at the current time */
-        int j;
         m->inputs_changed = 0;
-        for (j = 0; j < m->n_switch; ++j) m->mode_save[j] = (int)m->elements[m->switch_element[j]].mode;
-        st = ptd__modes_consistent(m, 0, NULL, 1);
+        ptd__modes_save(m);
+        st = ptd__modes_consistent(m);
         if (st) return st;
     }
     for (;;) {
@@ -478,9 +472,8 @@ ptd_status ptd__advance(ptd_model *m, double t_end)
         process_knots(m, &at_knot);
         if (at_knot) {
             /* a time event: inputs may jump here, so evaluate from the right and re-check modes */
-            int j;
-            for (j = 0; j < m->n_switch; ++j) m->mode_save[j] = (int)m->elements[m->switch_element[j]].mode;
-            st = m->n_switch > 0 ? ptd__modes_consistent(m, 0, NULL, 1) : ptd__refresh(m);
+            ptd__modes_save(m);
+            st = ptd__modes_consistent(m);
             if (st) return st;
         }
         /* integrate every last ulp: snapping the clock forward would lose time at large |t| */

@@ -167,7 +167,6 @@ struct ptd_model {
     /* mode iteration */
     unsigned long mode_history[PTD_MODE_HISTORY];
     int *mode_save;              /* modes before an event, for the log and the projection */
-    int *forced;                 /* switchables forced by the located guards */
 
     /* events */
     ptd_event *log;
@@ -198,7 +197,7 @@ ptd_status ptd__signal_copy(ptd_model *m, const char *owner, const char *what, c
 void ptd__signal_free(ptd_model *m, ptd__signal *s);
 double ptd__signal_eval(const ptd_model *m, ptd__signal *s, double t);
 /* Value at t and whether it increases right after t (for engagement at table knots). */
-int ptd__signal_rising_after(const ptd_model *m, ptd__signal *s, double t);
+int ptd__signal_rising_after(ptd__signal *s, double t);
 int ptd__signal_knots(const ptd__signal *s, double *out);   /* out may be NULL: count only */
 ptd_status ptd__table_copy(ptd_model *m, const char *owner, const char *what, int n, const double *x, const double *y, ptd__table *dst);
 void ptd__table_free(ptd_model *m, ptd__table *t);
@@ -233,7 +232,6 @@ ptd_status ptd__solver_apply(ptd_model *m, const double *Q, double *wdot, double
 /* Scatter the lambdas of the active rows in rhs into lambda[global row]. */
 void ptd__solver_scatter(ptd_model *m, const double *rhs, double *lambda);
 int ptd__solver_active_rows(ptd_model *m);
-int ptd__solver_redundant(ptd_model *m, int sw);
 void ptd__solver_counters(const ptd_model *m, long *analyze, long *factor, long *solve, long *hits, long *op);
 
 /* integrator.c */
@@ -242,7 +240,10 @@ ptd_status ptd__advance(ptd_model *m, double t_end);
 ptd_status ptd__refresh(ptd_model *m);
 
 /* modes.c */
-ptd_status ptd__modes_consistent(ptd_model *m, int forced_count, const int *forced_sw, int at_knot);
+/* Remember the current modes: the event log and the lock-up projection compare against them. */
+void ptd__modes_save(ptd_model *m);
+/* Iterate to consistent modes at the current state (after ptd__modes_save and any forced switch). */
+ptd_status ptd__modes_consistent(ptd_model *m);
 ptd_status ptd__modes_initial(ptd_model *m);
 void ptd__guards(ptd_model *m, double t, const double *w, const ptd__eval *ev, double *g);
 void ptd__mask_from_modes(ptd_model *m);

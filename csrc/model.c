@@ -121,7 +121,7 @@ void ptd__free(ptd_model *m, void *p)
 
 int ptd__finite(double x)
 {
-    return x == x && x <= DBL_MAX && x >= -DBL_MAX;
+    return PTD_FINITE(x);
 }
 
 static char *dup_name(ptd_model *m, const char *name, const char *prefix, int id)
@@ -253,7 +253,6 @@ void ptd_model_destroy(ptd_model *m)
     ptd__free(m, m->g_thr); ptd__free(m, m->g_cand);
     ptd__free(m, m->rhs); ptd__free(m, m->Q);
     ptd__free(m, m->mode_save);
-    ptd__free(m, m->forced);
     ptd__free(m, m->log);
     free(m);
 }

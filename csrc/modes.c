@@ -103,7 +103,7 @@ static void scales(const ptd_model *m, double *wmax, double *amax)
 /* Find the most urgent inconsistency; returns the switchable index (or -1) and its new mode. */
 static int find_violation(ptd_model *m, ptd_mode *new_mode)
 {
-    int k, best = -1, pass;
+    int k, best = -1;
     double wmax, amax, worst = 0.0, acc_tol;
     scales(m, &wmax, &amax);
     acc_tol = 1e-9 * (1.0 + amax);
@@ -137,41 +137,39 @@ static int find_violation(ptd_model *m, ptd_mode *new_mode)
     }
     if (best >= 0) return best;
     /* pass 2: engagements and lock-ups */
-    for (pass = 0; pass < 1; ++pass) {
-        for (k = 0; k < m->n_switch; ++k) {
-            ptd__element *el = &m->elements[m->switch_element[k]];
-            double slip = rel_speed(m->w, el), acc = rel_speed(m->now.wdot, el);
-            double vtol = 1e-9 * (1.0 + wmax) + 10.0 * m->def.event_tolerance * fabs(acc);
-            if (el->kind == PTD_ONE_WAY_CLUTCH) {
-                double fd = (double)el->free_direction;
-                if (el->mode == PTD_MODE_FREE &&
-                    (fd * slip < -vtol || (fd * slip <= vtol && fd * acc < -acc_tol))) {
-                    *new_mode = PTD_MODE_LOCKED;
-                    return k;
-                }
-                continue;
-            }
-            switch (el->mode) {
-            case PTD_MODE_OPEN:
-                if (!ptd__clutch_engaged(m, el, m->t)) break;
-                *new_mode = fabs(slip) <= vtol ? PTD_MODE_STUCK : slip > 0.0 ? PTD_MODE_SLIP_POSITIVE : PTD_MODE_SLIP_NEGATIVE;
+    for (k = 0; k < m->n_switch; ++k) {
+        ptd__element *el = &m->elements[m->switch_element[k]];
+        double slip = rel_speed(m->w, el), acc = rel_speed(m->now.wdot, el);
+        double vtol = 1e-9 * (1.0 + wmax) + 10.0 * m->def.event_tolerance * fabs(acc);
+        if (el->kind == PTD_ONE_WAY_CLUTCH) {
+            double fd = (double)el->free_direction;
+            if (el->mode == PTD_MODE_FREE &&
+                (fd * slip < -vtol || (fd * slip <= vtol && fd * acc < -acc_tol))) {
+                *new_mode = PTD_MODE_LOCKED;
                 return k;
-            case PTD_MODE_SLIP_POSITIVE:
-            case PTD_MODE_SLIP_NEGATIVE: {
-                double dir = (double)el->mode;
-                if (dir * slip < -vtol) {
-                    *new_mode = slip > 0.0 ? PTD_MODE_SLIP_POSITIVE : PTD_MODE_SLIP_NEGATIVE;
-                    return k;
-                }
-                if (dir * slip <= vtol && dir * acc < -acc_tol) {
-                    *new_mode = PTD_MODE_STUCK; /* it would reverse at once: try to hold */
-                    return k;
-                }
-                break;
             }
-            default:
-                break;
+            continue;
+        }
+        switch (el->mode) {
+        case PTD_MODE_OPEN:
+            if (!ptd__clutch_engaged(m, el, m->t)) break;
+            *new_mode = fabs(slip) <= vtol ? PTD_MODE_STUCK : slip > 0.0 ? PTD_MODE_SLIP_POSITIVE : PTD_MODE_SLIP_NEGATIVE;
+            return k;
+        case PTD_MODE_SLIP_POSITIVE:
+        case PTD_MODE_SLIP_NEGATIVE: {
+            double dir = (double)el->mode;
+            if (dir * slip < -vtol) {
+                *new_mode = slip > 0.0 ? PTD_MODE_SLIP_POSITIVE : PTD_MODE_SLIP_NEGATIVE;
+                return k;
             }
+            if (dir * slip <= vtol && dir * acc < -acc_tol) {
+                *new_mode = PTD_MODE_STUCK; /* it would reverse at once: try to hold */
+                return k;
+            }
+            break;
+        }
+        default:
+            break;
         }
     }
     return -1;
@@ -228,13 +226,16 @@ static ptd_status check_finite_state(ptd_model *m)
     return PTD_OK;
 }
 
-ptd_status ptd__modes_consistent(ptd_model *m, int forced_count, const int *forced_sw, int at_knot)
+void ptd__modes_save(ptd_model *m)
+{
+    int k;
+    for (k = 0; k < m->n_switch; ++k) m->mode_save[k] = (int)m->elements[m->switch_element[k]].mode;
+}
+
+ptd_status ptd__modes_consistent(ptd_model *m)
 {
     int it, max_it, k, n_hist = 0, new_lock = 0;
     ptd_status st;
-    (void)forced_count;
-    (void)forced_sw;
-    (void)at_knot;
     max_it = m->def.max_mode_iterations > 0 ? m->def.max_mode_iterations : 4 * m->n_switch + 16;
     for (it = 0;; ++it) {
         ptd_mode to = PTD_MODE_NONE;
@@ -314,13 +315,13 @@ ptd_status ptd__modes_initial(ptd_model *m)
             return ptd__fail(m, PTD_ERR_VALUE, "%s '%s' starts in mode %s but its slip speed is %g rad/s",
                              kind, el->name, ptd_mode_string(el->mode), slip);
     }
-    for (k = 0; k < m->n_switch; ++k) m->mode_save[k] = (int)m->elements[m->switch_element[k]].mode;
+    ptd__modes_save(m);
     ptd__mask_from_modes(m);
     st = ptd__solver_select(m);
     if (st) return st;
     st = project(m);
     if (st) return st;
-    st = ptd__modes_consistent(m, 0, NULL, 1);
+    st = ptd__modes_consistent(m);
     if (st) return st;
     return PTD_OK;
 }

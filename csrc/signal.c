@@ -208,9 +208,8 @@ double ptd__signal_eval(const ptd_model *m, ptd__signal *s, double t)
 }
 
 /* Whether the signal increases immediately after t (right derivative > 0). */
-int ptd__signal_rising_after(const ptd_model *m, ptd__signal *s, double t)
+int ptd__signal_rising_after(ptd__signal *s, double t)
 {
-    (void)m;
     switch (s->kind) {
     case PTD_SIGNAL_TABLE: {
         ptd__table *tb = &s->table;

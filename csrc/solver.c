@@ -570,13 +570,6 @@ int ptd__solver_active_rows(ptd_model *m)
     return s->entries[s->current].n_active;
 }
 
-int ptd__solver_redundant(ptd_model *m, int sw)
-{
-    ptd__solver *s = m->solver;
-    if (!s || s->current < 0) return 0;
-    return bit(s->entries[s->current].dropped, sw);
-}
-
 void ptd__solver_counters(const ptd_model *m, long *analyze, long *factor, long *solve, long *hits, long *op)
 {
     const ptd__solver *s = m->solver;
