@@ -2,10 +2,14 @@
  * its lambda is the torque delivered by the input body into the gear.
  *
  * A gear with a mesh efficiency is a switchable element whose mode is the direction of the power
- * flow: its kinematic row stays, but the torque it passes to the output is eta r lambda while the
- * input drives and r lambda / eta_b while the output drives (the augmented matrix is then
- * unsymmetric); the power flow reverses through zero torque or zero speed, a located event, and
- * the consistent-mode iteration picks the direction after every event, as for stick-slip. */
+ * flow: its kinematic row stays, but how its lambda loads the bodies depends on the direction
+ * (the augmented matrix is then unsymmetric).  While the input drives, lambda is the input's
+ * torque and the output receives eta r lambda; while the output drives, lambda is the output's
+ * torque over r and the input receives eta_b lambda -- so eta_b <= 0 (self-locking: the load
+ * cannot turn the input; lowering it takes the input's help) is the same row.  At zero speed the
+ * mesh can hold any ratio between the two (the at-rest mode, loss.c).  The power flow reverses
+ * through zero torque or zero speed, a located event, and the consistent-mode iteration picks the
+ * mode after every event, as for stick-slip. */
 #include <string.h>
 #include <math.h>
 #include "internal.h"
@@ -55,8 +59,9 @@ ptd_status ptd_add_gear(ptd_model *m, const ptd_gear_def *def, ptd_id *out_id)
     if (!def || !out_id) return ptd__fail(m, PTD_ERR_ARGUMENT, "ptd_add_gear: def and out_id must not be NULL");
     *out_id = 0;
     {
+        /* (a bad efficiency_backward takes the lossy class: its checks below name it) */
         int lossy = (def->efficiency > 0.0 && def->efficiency < 1.0) ||
-                    (def->efficiency_backward > 0.0 && def->efficiency_backward < 1.0);
+                    (def->efficiency_backward != 0.0 && !(def->efficiency_backward >= 1.0));
         st = ptd__new_element(m, lossy ? &lossy_gear_class : &ptd__gear_class, def->name, &el);
     }
     if (st) return st;
@@ -69,11 +74,13 @@ ptd_status ptd_add_gear(ptd_model *m, const ptd_gear_def *def, ptd_id *out_id)
     GEAR(el)->teeth_output = def->teeth_output;
     GEAR(el)->internal = def->internal != 0;
     GEAR(el)->eff = def->efficiency > 0.0 ? def->efficiency : 1.0;
-    GEAR(el)->eff_b = def->efficiency_backward > 0.0 ? def->efficiency_backward : GEAR(el)->eff;
-    if (!st && (!(GEAR(el)->eff > 0.0 && GEAR(el)->eff <= 1.0) || !(GEAR(el)->eff_b > 0.0 && GEAR(el)->eff_b <= 1.0)))
+    GEAR(el)->eff_b = def->efficiency_backward != 0.0 ? def->efficiency_backward : GEAR(el)->eff;
+    if (!st && !(GEAR(el)->eff > 0.0 && GEAR(el)->eff <= 1.0))
+        st = ptd__fail(m, PTD_ERR_VALUE, "gear '%s': efficiency = %g must be in (0, 1] (0: lossless)", el->name, def->efficiency);
+    if (!st && !(ptd__finite(GEAR(el)->eff_b) && GEAR(el)->eff_b <= 1.0))
         st = ptd__fail(m, PTD_ERR_VALUE,
-                       "gear '%s': efficiency = %g and efficiency_backward = %g must be in (0, 1] (0: lossless; a self-locking gear is not modelled)",
-                       el->name, def->efficiency, def->efficiency_backward);
+                       "gear '%s': efficiency_backward = %g must be finite and at most 1 (0: as efficiency; below 0: self-locking)",
+                       el->name, def->efficiency_backward);
     if (el->cls == &lossy_gear_class) el->user_initial_mode = el->mode = PTD_MODE_AUTO;
     return ptd__finish_element(m, st, out_id);
 }
@@ -150,22 +157,33 @@ const ptd__class ptd__gear_class = {
 
 /* ------------------------------------------------------------------ lossy gear */
 
-/* the force coefficient of the output in each power-flow direction */
-static double out_force(const gear_data *g, int output_drives)
+/* The force sets of the two directions: input drives (1, -eta r), lambda the input's torque;
+ * output drives (eta_b, -r), lambda the output's torque over r. */
+static void force_sets(const gear_data *g, ptd__row *row)
 {
-    return output_drives ? -g->ratio / g->eff_b : -g->ratio * g->eff;
+    row->lossy = 1;
+    row->force[0][0] = 1.0;
+    row->force[0][1] = -g->ratio * g->eff;
+    row->force[1][0] = g->eff_b;
+    row->force[1][1] = -g->ratio;
 }
 
 static int lossy_rows(const ptd__element *el, ptd__row *rows)
 {
-    const gear_data *g = CGEAR(el);
     gear_rows(el, rows);
-    rows[0].lossy = 1;
-    rows[0].force[0][0] = 1.0;
-    rows[0].force[0][1] = out_force(g, 0);
-    rows[0].force[1][0] = 1.0;
-    rows[0].force[1][1] = out_force(g, 1);
+    force_sets(CGEAR(el), &rows[0]);
     return 1;
+}
+
+/* at rest: the input stands (with the fixed row, both do); it loads the bodies with B */
+static void gear_rest_row(const ptd__element *el, ptd__row *row)
+{
+    gear_rows(el, row);
+    row->coef[0] = 1.0;
+    row->coef[1] = 0.0;
+    force_sets(CGEAR(el), row);
+    row->force[0][0] = row->force[1][0];
+    row->force[0][1] = row->force[1][1];
 }
 
 static double gear_flow_speed(const ptd__element *el, const double *w)
@@ -175,21 +193,28 @@ static double gear_flow_speed(const ptd__element *el, const double *w)
 
 static const ptd__switch_ops lossy_switch = {
     ptd__loss_initial, ptd__loss_guards, ptd__loss_after_crossing, NULL, ptd__loss_overload, ptd__loss_engage, ptd_mode_string,
-    ptd__loss_share, 1, PTD_MODE_OUTPUT_DRIVES, gear_flow_speed
+    ptd__loss_share, 1, PTD_MODE_OUTPUT_DRIVES, gear_flow_speed, gear_rest_row, ptd__loss_rest_guards
 };
 
 /* the efficiencies enter the matrix (the force coefficients) */
 static double get_eff(const ptd__element *el) { return CGEAR(el)->eff; }
 static double get_eff_b(const ptd__element *el) { return CGEAR(el)->eff_b; }
 
-static ptd_status set_efficiency(ptd_model *m, ptd__element *el, double v, double *dst, const char *key)
+static ptd_status set_eff(ptd_model *m, ptd__element *el, double v)
 {
-    if (!(v > 0.0 && v <= 1.0)) return ptd__fail(m, PTD_ERR_VALUE, "gear '%s': %s = %g must be in (0, 1]", el->name, key, v);
-    *dst = v;
+    if (!(v > 0.0 && v <= 1.0)) return ptd__fail(m, PTD_ERR_VALUE, "gear '%s': efficiency = %g must be in (0, 1]", el->name, v);
+    GEAR(el)->eff = v;
     return PTD_OK;
 }
-static ptd_status set_eff(ptd_model *m, ptd__element *el, double v) { return set_efficiency(m, el, v, &GEAR(el)->eff, "efficiency"); }
-static ptd_status set_eff_b(ptd_model *m, ptd__element *el, double v) { return set_efficiency(m, el, v, &GEAR(el)->eff_b, "efficiency_backward"); }
+
+static ptd_status set_eff_b(ptd_model *m, ptd__element *el, double v)
+{
+    if (!(ptd__finite(v) && v <= 1.0 && v != 0.0))
+        return ptd__fail(m, PTD_ERR_VALUE, "gear '%s': efficiency_backward = %g must be finite, nonzero and at most 1 (below 0: self-locking)",
+                         el->name, v);
+    GEAR(el)->eff_b = v;
+    return PTD_OK;
+}
 
 static const ptd__param lossy_params[] = {
     { "ratio", PTD_PARAM_TUNABLE | PTD_PARAM_MATRIX | PTD__PARAM_ROWS, get_ratio, set_ratio, -1, NULL },

@@ -136,23 +136,39 @@ const ptd__class ptd__planetary_class = {
 /* ------------------------------------------------------------------ basic mesh efficiency */
 
 /* In the carrier frame the set is a fixed-axis gear train sun -> ring of ratio -k: with the sun
- * delivering power relative to the carrier (lambda (w_s - w_c) > 0) the ring receives k eta0 lambda,
- * else k lambda / eta0; the carrier takes the balance -(1 + k c) (no housing reaction).  The loss is
- * lambda (w_s - w_c)(1 - c) >= 0 (Mueller, "Epicyclic drive trains", the carrier-frame method). */
+ * delivering power relative to the carrier (lambda (w_s - w_c) > 0) the ring receives k eta0 lambda
+ * (lambda the sun's torque), else the sun receives eta0 lambda (lambda the ring's torque over k);
+ * the carrier takes the balance (no housing reaction).  The loss is lambda (w_s - w_c)(1 - eta0)
+ * in magnitude (Mueller, "Epicyclic drive trains", the carrier-frame method). */
+static void planetary_force_sets(const planetary_data *p, ptd__row *row)
+{
+    double kk = p->teeth_ring / p->teeth_sun;
+    row->lossy = 1;
+    row->force[0][0] = 1.0;
+    row->force[0][1] = kk * p->eff;
+    row->force[0][2] = -(1.0 + kk * p->eff);
+    row->force[1][0] = p->eff;
+    row->force[1][1] = kk;
+    row->force[1][2] = -(p->eff + kk);
+}
+
 static int lossy_planetary_rows(const ptd__element *el, ptd__row *rows)
 {
     const planetary_data *p = PLANETARY(el);
     double kk = p->teeth_ring / p->teeth_sun;
-    int i;
     set_row(&rows[0], el->a, el->b, p->carrier, 1.0, kk, -(1.0 + kk));
-    rows[0].lossy = 1;
-    for (i = 0; i < 2; ++i) {
-        double c = i == 0 ? p->eff : 1.0 / p->eff;
-        rows[0].force[i][0] = 1.0;
-        rows[0].force[i][1] = kk * c;
-        rows[0].force[i][2] = -(1.0 + kk * c);
-    }
+    planetary_force_sets(p, &rows[0]);
     return 1;
+}
+
+/* at rest the set turns as a block: w_sun = w_carrier (with the Willis row, the ring too) */
+static void planetary_rest_row(const ptd__element *el, ptd__row *row)
+{
+    const planetary_data *p = PLANETARY(el);
+    int k;
+    set_row(row, el->a, el->b, p->carrier, 1.0, 0.0, -1.0);
+    planetary_force_sets(p, row);
+    for (k = 0; k < 3; ++k) row->force[0][k] = row->force[1][k];
 }
 
 static double planetary_flow_speed(const ptd__element *el, const double *w)
@@ -162,7 +178,7 @@ static double planetary_flow_speed(const ptd__element *el, const double *w)
 
 static const ptd__switch_ops lossy_planetary_switch = {
     ptd__loss_initial, ptd__loss_guards, ptd__loss_after_crossing, NULL, ptd__loss_overload, ptd__loss_engage, ptd_mode_string,
-    ptd__loss_share, 1, PTD_MODE_OUTPUT_DRIVES, planetary_flow_speed
+    ptd__loss_share, 1, PTD_MODE_OUTPUT_DRIVES, planetary_flow_speed, planetary_rest_row, ptd__loss_rest_guards
 };
 
 static double get_eff(const ptd__element *el) { return PLANETARY(el)->eff; }

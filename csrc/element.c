@@ -62,6 +62,7 @@ ptd_status ptd__new_element(ptd_model *m, const ptd__class *cls, const char *nam
     }
     el->a = el->b = -1;
     el->sw = -1;
+    el->rest_bit = -1;
     el->state0 = -1;
     el->row0 = -1;
     el->mode = el->user_initial_mode = cls->sw ? PTD_MODE_AUTO : PTD_MODE_NONE;

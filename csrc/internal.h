@@ -138,6 +138,12 @@ typedef struct ptd__switch_ops {
     /* on_fixed_rows elements: the speed whose product with the first row's lambda is the power
      * flow (a gear: the input's; a planetary set: the sun's relative to the carrier) */
     double (*flow_speed)(const ptd__element *el, const double *w);
+    /* on_fixed_rows elements: the row of the at-rest mode (kinematics: the flow speed = 0; force
+     * coefficients: those of mode_bit_mode's, both sets), active while the element is at rest
+     * (its second mask bit, el->rest_bit).  NULL: no rest mode. */
+    void (*rest_row)(const ptd__element *el, ptd__row *row);
+    /* the guards of the at-rest mode, from the lambdas of the first fixed row and of the rest row */
+    void (*rest_guards)(ptd_model *m, ptd__element *el, double lambda_fixed, double lambda_rest, double *g, double *thr);
 } ptd__switch_ops;
 
 /* A locked one-way clutch in a redundant group is rigid: friction elements in parallel carry only
@@ -224,6 +230,7 @@ struct ptd__element {
     void *data;            /* the kind's parameters (cls->data_size bytes, owned) */
     int row0, n_rows;      /* fixed rows owned (gear, joint, planetary) */
     int sw;                /* switchable index or -1 */
+    int rest_bit;          /* the mask bit of its at-rest row (elements with rest_row), else -1 */
     int state0, n_states;  /* its continuous states x[state0 .. state0 + n_states) */
     ptd_mode mode, user_initial_mode;
     int redundant;         /* stuck, but its row is implied by the other active rows */
@@ -291,6 +298,7 @@ struct ptd_model {
     int *force_body, n_force_body;       /* bodies that can receive a generalized force */
     double *knots;               /* sorted time events */
     int n_knots, knot_next;
+    int n_mask_bits;             /* n_switch, plus one per at-rest row of a lossy mesh (el->rest_bit) */
     int mask_words;
     unsigned long *mask;         /* current active set: bit k = switchable k stuck/locked */
 
@@ -448,7 +456,8 @@ int ptd__loss_engage(ptd_model *m, ptd__element *el, double t, const double *x, 
                      double acc_tol, ptd_mode *to);
 double ptd__loss_share(ptd_model *m, ptd__element *el, double t, const double *x);
 /* loss power lambda * sum force_k w_k of the first fixed row in the current mode (>= 0) */
-double ptd__loss_power(const ptd_model *m, const ptd__element *el, double lam, const double *w);
+double ptd__loss_power(const ptd_model *m, const ptd__element *el, const double *lambda, const double *w);
+void ptd__loss_rest_guards(ptd_model *m, ptd__element *el, double lam_fixed, double lam_rest, double *g, double *thr);
 void ptd__loss_after_solve(ptd_model *m, ptd__element *el, const ptd__point *p, const double *lambda);
 void ptd__loss_state(const ptd_model *m, const ptd__element *el, ptd_element_state *out);
 int ptd__loss_outputs(const ptd__element *el, const char **names);
@@ -503,6 +512,8 @@ void ptd__guards(ptd_model *m, double t, const double *w, const double *x, const
 /* Switch every element whose guard crossed (g_lo -> g_hi, candidates g_cand) into its new mode. */
 void ptd__modes_after_crossing(ptd_model *m, double t);
 int ptd__mode_is_active(const ptd__element *el);
+/* The active-set mask of the current modes (m->mask). */
+void ptd__modes_mask(ptd_model *m);
 
 /* ------------------------------------------------------------------ integrator.c */
 ptd_status ptd__advance(ptd_model *m, double t_end);

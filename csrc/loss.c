@@ -4,7 +4,17 @@
  * bodies) are force[0] while the power flows forward (INPUT_DRIVES: lambda times the class's flow
  * speed >= 0) and force[1] while it flows back.  The flow reverses through zero torque or zero
  * speed: a guard crossing, located like a lock-up; after every event the consistent-mode
- * iteration checks the direction against the new solve. */
+ * iteration checks the direction against the new solve.
+ *
+ * At zero flow speed the torque ratio of a lossy mesh is not fixed: anything between the two
+ * directions' ratios can be carried without motion (the mesh friction holds; a self-locking gear,
+ * eta_b < 0, holds its load this way).  That is the at-rest mode, the stuck mode of this friction:
+ * a second row (flow speed = 0) joins the fixed one, and the mesh loads its bodies with
+ * alpha A + beta B, A and B the force sets of the two directions (force[0], force[1]), lambdas
+ * alpha of the fixed row and beta of the rest row.  It is consistent while alpha and beta have the
+ * same sign (the load lies inside the band); when alpha reaches zero the load is B's alone and the
+ * output starts to drive, when beta does the input drives.  A driven mesh whose flow stops and
+ * whose directions are both inconsistent enters it (like a lock-up, with the projection). */
 #include <math.h>
 #include "internal.h"
 
@@ -30,17 +40,44 @@ void ptd__loss_guards(ptd_model *m, ptd__element *el, double t, const double *x,
     thr[0] = slip_thr * (1.0 + fabs(lam));
 }
 
+/* at rest: slot 0 alpha, slot 1 beta, both >= 0 in the orientation of their sum */
+void ptd__loss_rest_guards(ptd_model *m, ptd__element *el, double lam_fixed, double lam_rest, double *g, double *thr)
+{
+    double s = lam_fixed + lam_rest >= 0.0 ? 1.0 : -1.0;
+    (void)m; (void)el;
+    g[0] = s * lam_fixed;
+    g[1] = s * lam_rest;
+    /* a self-locking gear with eta_b = 0 holds with alpha = 0 exactly: round-off is no release */
+    thr[0] = thr[1] = 1e-9 * (fabs(lam_fixed) + fabs(lam_rest));
+}
+
 ptd_mode ptd__loss_after_crossing(ptd_model *m, ptd__element *el, double t, const double *x, int main_crossed,
                                   int slot1_crossed, double slip, double lam)
 {
-    (void)m; (void)t; (void)x; (void)main_crossed; (void)slot1_crossed; (void)slip; (void)lam;
+    (void)m; (void)t; (void)x; (void)slot1_crossed; (void)slip; (void)lam;
+    /* at rest: alpha reached zero, the load is B's alone: the output drives; beta: the input does */
+    if (el->mode == PTD_MODE_AT_REST) return main_crossed ? PTD_MODE_OUTPUT_DRIVES : PTD_MODE_INPUT_DRIVES;
+    /* driven: the flow reversed through zero torque (the other direction) or through zero speed
+     * (the other direction, or at rest: the consistent-mode iteration decides at zero speed) */
     return el->mode == PTD_MODE_OUTPUT_DRIVES ? PTD_MODE_INPUT_DRIVES : PTD_MODE_OUTPUT_DRIVES;
 }
 
+/* at rest: how far the load lies outside the band (> 0), and the direction that starts */
 double ptd__loss_overload(ptd_model *m, ptd__element *el, double t, const double *x, double lam, ptd_mode *to)
 {
-    (void)m; (void)el; (void)t; (void)x; (void)lam; (void)to;
-    return -1.0; /* never stuck */
+    double alpha = m->now.lambda[el->row0], beta = lam, s = alpha + beta >= 0.0 ? 1.0 : -1.0;
+    double scale = fabs(alpha) + fabs(beta), tol = 1e-9 * scale;
+    (void)t; (void)x;
+    if (el->mode != PTD_MODE_AT_REST) return -1.0;
+    if (s * alpha < -tol && s * alpha <= s * beta) {
+        *to = PTD_MODE_OUTPUT_DRIVES;
+        return -s * alpha / (1.0 + scale);
+    }
+    if (s * beta < -tol) {
+        *to = PTD_MODE_INPUT_DRIVES;
+        return -s * beta / (1.0 + scale);
+    }
+    return -1.0;
 }
 
 /* consistency at the current state: the mode's direction must agree with the power flow, or at
@@ -52,8 +89,16 @@ int ptd__loss_engage(ptd_model *m, ptd__element *el, double t, const double *x, 
     double dir = el->mode == PTD_MODE_OUTPUT_DRIVES ? -1.0 : 1.0;
     double ptol = 1e-9 * (1.0 + fabs(lam)) * (1.0 + fabs(w));
     (void)t; (void)x; (void)slip; (void)accel; (void)acc_tol;
-    if (dir * lam * w < -ptol || (fabs(w) <= vtol && dir * lam * a < -1e-9 * (1.0 + fabs(lam)) * (1.0 + fabs(a)))) {
+    if (el->mode == PTD_MODE_AT_REST) return 0; /* (its consistency is the overload pass's) */
+    if (dir * lam * w < -ptol) {
         *to = el->mode == PTD_MODE_OUTPUT_DRIVES ? PTD_MODE_INPUT_DRIVES : PTD_MODE_OUTPUT_DRIVES;
+        return 1;
+    }
+    if (fabs(w) <= vtol && dir * lam * a < -1e-9 * (1.0 + fabs(lam)) * (1.0 + fabs(a))) {
+        /* at zero speed the flow is about to reverse against this direction: the mesh holds (the
+         * at-rest mode then says which direction, if any, starts) */
+        *to = el->rest_bit >= 0 ? PTD_MODE_AT_REST
+                                : el->mode == PTD_MODE_OUTPUT_DRIVES ? PTD_MODE_INPUT_DRIVES : PTD_MODE_OUTPUT_DRIVES;
         return 1;
     }
     return 0;
@@ -65,24 +110,51 @@ double ptd__loss_share(ptd_model *m, ptd__element *el, double t, const double *x
     return 1.0; /* it has no lock to share */
 }
 
-double ptd__loss_power(const ptd_model *m, const ptd__element *el, double lam, const double *w)
+/* lambda times the row's force coefficients times the speeds: the power the row's torques take
+ * out of the bodies */
+static double row_power(const ptd__row *row, const double *f, double lam, const double *w)
 {
-    const ptd__row *row = &m->rows[el->row0];
-    const double *f = row->force[el->mode == PTD_MODE_OUTPUT_DRIVES];
     double p = 0.0;
     int k;
     for (k = 0; k < row->n; ++k) p += f[k] * w[row->body[k]];
     return lam * p;
 }
 
-void ptd__loss_after_solve(ptd_model *m, ptd__element *el, const ptd__point *p, const double *lambda)
+double ptd__loss_power(const ptd_model *m, const ptd__element *el, const double *lambda, const double *w)
 {
-    p->xdot[el->state0] = ptd__loss_power(m, el, lambda[el->row0], p->w);
+    const ptd__row *row = &m->rows[el->row0];
+    double p = row_power(row, row->force[el->mode == PTD_MODE_OUTPUT_DRIVES], lambda[el->row0], w);
+    if (el->mode == PTD_MODE_AT_REST) {
+        int r = m->n_fixed + el->sw;
+        p += row_power(&m->rows[r], m->rows[r].force[0], lambda[r], w);
+    }
+    return p;
 }
 
+/* the coefficient of body b in a force set (0 when the row does not load it) */
+static double coef_of(const ptd__row *row, const double *f, int b)
+{
+    int k;
+    for (k = 0; k < row->n; ++k)
+        if (row->body[k] == b) return f[k];
+    return 0.0;
+}
+
+void ptd__loss_after_solve(ptd_model *m, ptd__element *el, const ptd__point *p, const double *lambda)
+{
+    p->xdot[el->state0] = ptd__loss_power(m, el, lambda, p->w);
+}
+
+/* the reported torque: the one the input (a planetary set's sun) delivers into the mesh */
 void ptd__loss_state(const ptd_model *m, const ptd__element *el, ptd_element_state *out)
 {
-    out->torque = m->now.lambda[el->row0];
+    const ptd__row *row = &m->rows[el->row0];
+    double t = m->now.lambda[el->row0] * coef_of(row, row->force[el->mode == PTD_MODE_OUTPUT_DRIVES], el->a);
+    if (el->mode == PTD_MODE_AT_REST) {
+        int r = m->n_fixed + el->sw;
+        t += m->now.lambda[r] * coef_of(&m->rows[r], m->rows[r].force[0], el->a);
+    }
+    out->torque = t;
     out->energy = m->x[el->state0];
 }
 
@@ -99,5 +171,5 @@ int ptd__loss_outputs(const ptd__element *el, const char **names)
 void ptd__loss_output_values(const ptd_model *m, const ptd__element *el, double *out)
 {
     out[0] = (double)el->mode;
-    out[1] = ptd__loss_power(m, el, m->now.lambda[el->row0], m->w);
+    out[1] = ptd__loss_power(m, el, m->now.lambda, m->w);
 }

@@ -9,20 +9,24 @@
 #define BITS_PER_WORD ((int)(8 * sizeof(unsigned long)))
 #define SWITCH_OPS(el) ((el)->cls->sw)
 
+/* Whether the element's switchable row is active: stuck, or a lossy mesh at rest. */
 int ptd__mode_is_active(const ptd__element *el)
 {
-    return el->sw >= 0 && el->mode == PTD_MODE_STUCK;
+    return el->sw >= 0 && (el->mode == PTD_MODE_STUCK || (el->rest_bit >= 0 && el->mode == PTD_MODE_AT_REST));
 }
 
-static void mask_from_modes(ptd_model *m)
+void ptd__modes_mask(ptd_model *m)
 {
     int k;
     for (k = 0; k < m->mask_words; ++k) m->mask[k] = 0UL;
     for (k = 0; k < m->n_switch; ++k) {
         const ptd__element *el = &m->elements[m->switch_element[k]];
-        /* the bit is a stuck row, or for a lossy gear its second set of force coefficients */
-        if (el->mode == SWITCH_OPS(el)->mode_bit_mode)
-            m->mask[k / BITS_PER_WORD] |= 1UL << (k % BITS_PER_WORD);
+        int b = -1;
+        /* the bit is a stuck row, or for a lossy gear its second set of force coefficients or
+         * (a bit of its own) its at-rest row */
+        if (el->mode == SWITCH_OPS(el)->mode_bit_mode) b = k;
+        else if (el->rest_bit >= 0 && el->mode == PTD_MODE_AT_REST) b = el->rest_bit;
+        if (b >= 0) m->mask[b / BITS_PER_WORD] |= 1UL << (b % BITS_PER_WORD);
     }
 }
 
@@ -31,7 +35,7 @@ static ptd_status refresh(ptd_model *m)
 {
     ptd_status st;
     m->guards_valid = 0;
-    mask_from_modes(m);
+    ptd__modes_mask(m);
     st = ptd__solver_select(m);
     if (st) return st;
     st = ptd__evaluate(m, m->t, m->q, m->w, m->x, &m->now, 1);
@@ -75,7 +79,10 @@ void ptd__guards(ptd_model *m, double t, const double *w, const double *x, const
         g[2 * k + 1] = 1.0;
         m->g_thr[2 * k] = 0.0;
         m->g_thr[2 * k + 1] = 0.0;
-        SWITCH_OPS(el)->guards(m, el, t, x, speed, ev->lambda[switch_row(m, el)], thr, g + 2 * k, m->g_thr + 2 * k);
+        if (el->rest_bit >= 0 && el->mode == PTD_MODE_AT_REST)
+            SWITCH_OPS(el)->rest_guards(m, el, ev->lambda[el->row0], ev->lambda[m->n_fixed + k], g + 2 * k, m->g_thr + 2 * k);
+        else
+            SWITCH_OPS(el)->guards(m, el, t, x, speed, ev->lambda[switch_row(m, el)], thr, g + 2 * k, m->g_thr + 2 * k);
     }
 }
 
@@ -141,7 +148,7 @@ static int find_violation(ptd_model *m, ptd_mode *new_mode)
         ptd__element *el = &m->elements[m->switch_element[k]];
         ptd_mode to = PTD_MODE_NONE;
         double excess;
-        if (el->mode != PTD_MODE_STUCK) continue;
+        if (!ptd__mode_is_active(el)) continue;
         excess = SWITCH_OPS(el)->overload(m, el, m->t, m->x, m->now.lambda[m->n_fixed + k], &to);
         if (excess > worst) {
             worst = excess;
@@ -244,7 +251,7 @@ ptd_status ptd__modes_consistent(ptd_model *m)
         ptd__element *el = &m->elements[m->switch_element[k]];
         if ((int)el->mode != m->mode_save[k]) {
             log_event(m, m->switch_element[k], (ptd_mode)m->mode_save[k], el->mode);
-            if (el->mode == PTD_MODE_STUCK) new_lock = 1;
+            if (ptd__mode_is_active(el)) new_lock = 1; /* a lock-up or a mesh come to rest */
         }
     }
     if (new_lock) {
@@ -283,7 +290,7 @@ ptd_status ptd__modes_initial(ptd_model *m)
         if (st) return st;
     }
     ptd__modes_save(m);
-    mask_from_modes(m);
+    ptd__modes_mask(m);
     st = ptd__solver_select(m);
     if (st) return st;
     st = project(m);

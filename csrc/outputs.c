@@ -78,10 +78,11 @@ static double torque_on(const ptd_model *m, const ptd__element *el, int b)
     for (r = el->row0; r >= 0 && r < el->row0 + el->n_rows; ++r)
         for (k = 0; k < m->rows[r].n; ++k)
             if (m->rows[r].body[k] == b) t -= m->rows[r].force[sel][k] * m->now.lambda[r];
-    if (el->sw >= 0 && !el->cls->sw->on_fixed_rows) {
+    if (el->sw >= 0 && (!el->cls->sw->on_fixed_rows || ptd__mode_is_active(el))) {
+        /* (force[0] is the kinematics for a plain row, the at-rest force set of a lossy mesh's) */
         r = m->n_fixed + el->sw;
         for (k = 0; k < m->rows[r].n; ++k)
-            if (m->rows[r].body[k] == b) t -= m->rows[r].coef[k] * m->now.lambda[r];
+            if (m->rows[r].body[k] == b) t -= m->rows[r].force[0][k] * m->now.lambda[r];
     }
     if (el->cls->torque_on) t += el->cls->torque_on(m, el, b);
     return t;

@@ -234,9 +234,12 @@ ptd_status ptd_model_save_state(const ptd_model *m, void *buf, long size)
     return PTD_OK;
 }
 
-static int valid_mode(unsigned long code)
+/* A mode the element can be in: stick-slip modes, or a lossy mesh's power-flow modes. */
+static int valid_mode(const ptd__element *el, unsigned long code)
 {
     long mode = (long)code - 8;
+    if (el->cls->sw->on_fixed_rows)
+        return mode == PTD_MODE_INPUT_DRIVES || mode == PTD_MODE_OUTPUT_DRIVES || (mode == PTD_MODE_AT_REST && el->rest_bit >= 0);
     return mode >= PTD_MODE_SLIP_NEGATIVE && mode <= PTD_MODE_OPEN;
 }
 
@@ -291,7 +294,7 @@ static ptd_status check_snapshot(ptd_model *m, const unsigned char *p, long size
         return ptd__fail(m, PTD_ERR_VALUE, "snapshot: its next time event is beyond the %d of this model", m->n_knots);
     r.at += 12 + 8 * (size_t)(3 * m->n_bodies + 2 * m->n_states + m->n_rows + 2 * m->n_switch);
     for (i = 0; i < m->n_switch; ++i) {
-        if (!valid_mode(get_u32(&r)))
+        if (!valid_mode(&m->elements[m->switch_element[i]], get_u32(&r)))
             return ptd__fail(m, PTD_ERR_VALUE, "snapshot: the mode of '%s' is not a mode", m->elements[m->switch_element[i]].name);
         r.at += 4;
     }
@@ -328,13 +331,12 @@ ptd_status ptd_model_restore_state(ptd_model *m, const void *buf, long size)
     get_f64s(&r, m->x, m->n_states);
     evaluation = r.at; /* read below, after the factorization and one evaluation */
     r.at += 8 * (size_t)(n + m->n_rows + m->n_states + 2 * m->n_switch);
-    for (i = 0; i < m->mask_words; ++i) m->mask[i] = 0UL;
     for (i = 0; i < m->n_switch; ++i) {
         ptd__element *el = &m->elements[m->switch_element[i]];
         el->mode = (ptd_mode)((long)get_u32(&r) - 8);
         (void)get_u32(&r); /* redundant: below */
-        if (el->mode == PTD_MODE_STUCK) m->mask[i / (int)(8 * sizeof(unsigned long))] |= 1UL << (i % (int)(8 * sizeof(unsigned long)));
     }
+    ptd__modes_mask(m); /* stuck rows, lossy meshes' force sets and at-rest rows */
     r.at += 8 * (size_t)m->n_elements; /* torques: below */
     for (i = 0; i < m->n_inputs; ++i) get_f64s(&r, &m->inputs[i].value, 1);
     for (k = 0; k < cap; ++k) {

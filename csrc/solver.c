@@ -535,8 +535,12 @@ static ptd_status build_entry(ptd_model *m, ptd__entry *e)
     }
     memcpy(e->mask, m->mask, (size_t)words * sizeof(unsigned long));
     for (r = 0; r < m->n_fixed; ++r) cand[n_cand++] = r;
-    for (k = 0; k < m->n_switch; ++k)
-        if (bit(m->mask, k) && !m->elements[m->switch_element[k]].cls->sw->on_fixed_rows) cand[n_cand++] = m->n_fixed + k;
+    for (k = 0; k < m->n_switch; ++k) {
+        const ptd__element *el = &m->elements[m->switch_element[k]];
+        /* a stuck row; for a lossy mesh (its bit selects force coefficients) its at-rest row */
+        if (el->cls->sw->on_fixed_rows ? el->rest_bit >= 0 && bit(m->mask, el->rest_bit) : bit(m->mask, k))
+            cand[n_cand++] = m->n_fixed + k;
+    }
     for (r = 0; r < n_cand; ++r) keep[r] = 1;
     if (n <= PTD_EAGER_RANK_LIMIT && n_cand > 0) {
         st = rank_check(m, cand, n_cand, keep);
@@ -655,6 +659,17 @@ ptd_status ptd__solver_select(ptd_model *m)
     return PTD_OK;
 }
 
+/* Whether a one-word mask is a set of modes: no lossy mesh both driven backward and at rest. */
+static int prefactor_mask_valid(const ptd_model *m, unsigned long mask)
+{
+    int k;
+    for (k = 0; k < m->n_switch; ++k) {
+        const ptd__element *el = &m->elements[m->switch_element[k]];
+        if (el->rest_bit >= 0 && (mask >> k & 1UL) && (mask >> el->rest_bit & 1UL)) return 0;
+    }
+    return 1;
+}
+
 /* Every active set of the switchable elements, analysed and factored now: a rig's host step then
  * never pays an analysis or a factorization.  Sets that are singular (e.g. a massless body held
  * only by a clutch that is open in that set) cannot be entered consistently and are skipped; the
@@ -662,16 +677,19 @@ ptd_status ptd__solver_select(ptd_model *m)
 ptd_status ptd__solver_prefactor(ptd_model *m)
 {
     ptd__solver *s = m->solver;
-    int k = m->n_switch, w, n_sets;
+    int k = m->n_mask_bits, w, n_sets;
     unsigned long mask, n_masks;
     unsigned long *saved;
     ptd__entry *grown;
     if (k > PTD_PREFACTOR_MAX_SWITCHABLE)
         return ptd__fail(m, PTD_ERR_VALUE,
-                         "prefactor all: %d switchable elements have 2^%d active sets, more than the %d allowed (at most %d elements); use prefactor none",
-                         k, k, 1 << PTD_PREFACTOR_MAX_SWITCHABLE, PTD_PREFACTOR_MAX_SWITCHABLE);
+                         "prefactor all: %d switchable elements have 2^%d active sets%s, more than the %d allowed (at most %d elements); use prefactor none",
+                         m->n_switch, k, k > m->n_switch ? " (a lossy mesh counts twice: its at-rest row)" : "",
+                         1 << PTD_PREFACTOR_MAX_SWITCHABLE, PTD_PREFACTOR_MAX_SWITCHABLE);
     n_masks = 1UL << k;
-    n_sets = (int)n_masks;
+    /* a lossy mesh has three modes, not four: its force-set bit and its at-rest bit exclude each other */
+    n_sets = 0;
+    for (mask = 0; mask < n_masks; ++mask) n_sets += prefactor_mask_valid(m, mask);
     if (s->cap < n_sets) {
         grown = (ptd__entry *)ptd__alloc(m, (size_t)n_sets * sizeof(ptd__entry));
         if (!grown) return ptd__fail(m, PTD_ERR_NOMEM, "prefactor all: out of memory for %d cache entries", n_sets);
@@ -685,6 +703,7 @@ ptd_status ptd__solver_prefactor(ptd_model *m)
     memcpy(saved, m->mask, (size_t)m->mask_words * sizeof(unsigned long));
     for (mask = 0; mask < n_masks; ++mask) {
         ptd_status st;
+        if (!prefactor_mask_valid(m, mask)) continue;
         for (w = 0; w < m->mask_words; ++w) m->mask[w] = 0UL;
         m->mask[0] = mask; /* k <= 12 bits: one word */
         st = ptd__solver_select(m);

@@ -90,13 +90,26 @@ static ptd_status rows_and_states(ptd_model *m)
         if (!el->cls->sw) continue;
         el->sw = m->n_rows - n_fixed;
         m->switch_element[el->sw] = i;
-        tmp[0].n = 2;
-        tmp[0].body[0] = el->a;
-        tmp[0].body[1] = el->b;
-        tmp[0].coef[0] = 1.0;
-        tmp[0].coef[1] = -1.0;
-        tmp[0].lossy = 0; /* (never active for an element whose modes act on its fixed rows) */
+        memset(tmp, 0, sizeof tmp);
+        if (el->cls->sw->rest_row) {
+            /* a lossy mesh: its switchable row is the one of its at-rest mode, a mask bit of its own */
+            el->cls->sw->rest_row(el, &tmp[0]);
+        } else {
+            tmp[0].n = 2;
+            tmp[0].body[0] = el->a;
+            tmp[0].body[1] = el->b;
+            tmp[0].coef[0] = 1.0;
+            tmp[0].coef[1] = -1.0;
+            tmp[0].lossy = 0; /* (never active for an element whose modes act on its fixed rows) */
+        }
         add_row(m, i, &tmp[0]);
+    }
+    /* mask bits: one per switchable (its stuck row, or a lossy mesh's second force set), then one
+     * per at-rest row */
+    m->n_mask_bits = n_switch;
+    for (i = 0; i < m->n_elements; ++i) {
+        ptd__element *el = &m->elements[i];
+        el->rest_bit = el->cls->sw && el->cls->sw->rest_row ? m->n_mask_bits++ : -1;
     }
 
     /* continuous states and what each kind adds to the structure (the vehicle's m r^2) */
@@ -215,7 +228,7 @@ ptd_status ptd__structure_build(ptd_model *m)
     if (st) return st;
     step_limit(m);
     n_switch = m->n_switch;
-    m->mask_words = n_switch / (int)(8 * sizeof(unsigned long)) + 1;
+    m->mask_words = m->n_mask_bits / (int)(8 * sizeof(unsigned long)) + 1;
     m->mask = (unsigned long *)ptd__alloc(m, (size_t)m->mask_words * sizeof(unsigned long));
     m->mode_save = (int *)ptd__alloc(m, (size_t)(n_switch + 1) * sizeof(int));
     m->log = (ptd_event *)ptd__alloc(m, (size_t)m->def.event_log_capacity * sizeof(ptd_event));
@@ -263,6 +276,11 @@ void ptd__structure_refresh_matrix(ptd_model *m)
         memset(tmp, 0, sizeof tmp);
         el->cls->rows(el, tmp);
         for (k = 0; k < el->n_rows; ++k) put_row(&m->rows[el->row0 + k], i, &tmp[k]);
+        if (el->sw >= 0 && el->cls->sw->rest_row) {
+            memset(tmp, 0, sizeof tmp);
+            el->cls->sw->rest_row(el, &tmp[0]);
+            put_row(&m->rows[m->n_fixed + el->sw], i, &tmp[0]);
+        }
     }
 }
 

@@ -78,6 +78,7 @@ typedef enum ptd_mode {
     PTD_MODE_AUTO = 4,           /* initial mode only: derived from the initial speeds and loads */
     PTD_MODE_INPUT_DRIVES = 5,   /* lossy gear: power flows from the input to the output */
     PTD_MODE_OUTPUT_DRIVES = 6,  /* lossy gear: power flows from the output back to the input */
+    PTD_MODE_AT_REST = 7,        /* lossy gear: mesh at rest, the torque ratio inside the band of its efficiencies (a self-locking gear holding) */
     PTD_MODE_LOCKED = 0,         /* one-way clutch alias of STUCK */
     PTD_MODE_FREE = 2            /* one-way clutch alias of OPEN */
 } ptd_mode;
@@ -287,7 +288,7 @@ typedef struct ptd_gear_def {
     int teeth_output;       /* tooth count of the output gear */
     int internal;           /* nonzero: internal mesh (same direction), else external (reversing) */
     double efficiency;      /* mesh efficiency eta in (0, 1] when the input drives; 0 (default) or 1: lossless */
-    double efficiency_backward; /* eta_b in (0, 1] when the output drives; 0: as efficiency */
+    double efficiency_backward; /* eta_b <= 1, nonzero, when the output drives; < 0: self-locking; 0 (default): as efficiency */
 } ptd_gear_def;
 /** Default gear (ratio 0: tooth counts must be given). */
 PTD_API ptd_gear_def ptd_default_gear_def(void);
