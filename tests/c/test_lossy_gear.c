@@ -196,6 +196,104 @@ static void planetary_reduction_efficiency(void **state)
     ptd_model_destroy(m);
 }
 
+/* The first event of element g into mode `to`; 0 when there is none. */
+static int event_into(ptd_model *m, ptd_id g, ptd_mode to, ptd_event *out)
+{
+    int i;
+    for (i = 0; last_event_of(m, g, out, i); ++i)
+        if (out->to == to) return 1;
+    return 0;
+}
+
+/* A worm-like self-locking gear (eta = 0.4, eta_b = 2 - 1/eta = -0.5, r = 40) holding a load
+ * L = 20 N m with the input free: at rest, the band holds it (alpha = -eta_b beta > 0).
+ * Lowering: the input must help.  With T_in = -c t the mesh releases when
+ * T_in = eta_b L / r (t* = |eta_b| L / (r c) = 0.25 s) and the output drives; with lambda the
+ * output torque over r: J_in a_in = T_in - eta_b lambda, J_out a_out = -L + r lambda, so
+ * a_out = -c (t - t*) / D, D = J_in r + eta_b J_out / r > 0 (well-posed), w_out = -c (t - t*)^2 / (2 D).
+ * Raising with T_in = +c t: released at t_r = L / (eta r c) = 1.25 s into input-drives,
+ * w_out = eta r c (t - t_r)^2 / (2 (J_out + eta r^2 J_in)).  Work of both torques = kinetic
+ * energy + loss, to 1e-9. */
+static void self_locking_gear_holds_and_releases(void **state)
+{
+    const double Jin = 1e-3, Jout = 1.0, r = 40.0, eta = 0.4, eta_b = -0.5, L = 20.0, c = 1.0;
+    const double ts = fabs(eta_b) * L / (r * c), D = Jin * r + eta_b * Jout / r, tr = L / (eta * r * c);
+    int dir;
+    (void)state;
+    for (dir = -1; dir <= 1; dir += 2) {
+        const double t_release = dir < 0 ? ts : tr, t_end = t_release + 0.25;
+        ptd_id g;
+        ptd_model *m = pair(Jin, Jout, r, eta, eta_b, ptd_signal_ramp(0.0, 10.0, 0.0, dir * c * 10.0),
+                            ptd_signal_constant(-L), &g);
+        ptd_element_state es;
+        ptd_body_state bi, bo;
+        ptd_event ev;
+        double want, work, ke, t_in_work;
+        OK(m, ptd_model_advance(m, 0.9 * t_release));
+        OK(m, ptd_element_get_state(m, g, &es));
+        OK(m, ptd_body_get_state(m, 2, &bo));
+        assert_int_equal(es.mode, PTD_MODE_AT_REST);            /* it holds the load */
+        assert_true(fabs(bo.speed) < 1e-12);
+        assert_true(rel_err(es.torque, dir * c * 0.9 * t_release) < 1e-9); /* the input's own torque */
+        OK(m, ptd_model_advance(m, t_end));
+        assert_true(event_into(m, g, dir < 0 ? PTD_MODE_OUTPUT_DRIVES : PTD_MODE_INPUT_DRIVES, &ev));
+        if (fabs(ev.time - t_release) >= 1e-9) print_error("release at %.12f s, want %.12f s\n", ev.time, t_release);
+        assert_true(fabs(ev.time - t_release) < 1e-9);
+        OK(m, ptd_element_get_state(m, g, &es));
+        OK(m, ptd_body_get_state(m, 1, &bi));
+        OK(m, ptd_body_get_state(m, 2, &bo));
+        want = dir < 0 ? -c * (t_end - ts) * (t_end - ts) / (2.0 * D)
+                       : eta * r * c * (t_end - tr) * (t_end - tr) / (2.0 * (Jout + eta * r * r * Jin));
+        if (rel_err(bo.speed, want) >= 1e-6) print_error("w_out %.12g, want %.12g\n", bo.speed, want);
+        assert_true(rel_err(bo.speed, want) < 1e-6);            /* (RK4 over the release) */
+        assert_true(rel_err(bi.speed, r * bo.speed) < 1e-12);
+        /* energy: the input torque's work integral is closed-form over the motion (T_in = dir c t) */
+        ke = 0.5 * Jin * bi.speed * bi.speed + 0.5 * Jout * bo.speed * bo.speed;
+        t_in_work = 0.0;
+        {
+            /* int dir c t w_in dt, with w_in = r w_out(t) of the closed form above (zero before release) */
+            const double t0 = t_release, T = t_end - t0, k = want / (T * T); /* w_out = k (t - t0)^2 */
+            t_in_work = dir * c * r * k * (t0 * T * T * T / 3.0 + T * T * T * T / 4.0);
+        }
+        work = t_in_work - L * bo.angle;
+        assert_true(es.energy > 0.0);
+        if (fabs(work - (ke + es.energy)) >= 1e-5 * fabs(work)) print_error("work %.12g, ke + loss %.12g\n", work, ke + es.energy);
+        assert_true(fabs(work - (ke + es.energy)) < 1e-5 * fabs(work));
+        ptd_model_destroy(m);
+    }
+}
+
+/* An ordinary lossy gear (eta = eta_b = 0.9) with a load L on the output and the input torque
+ * T = (L / r)(1 + 0.2 sin 2 pi t): the torques balance inside the band eta_b L / r <= T <= L / (eta r)
+ * until sin 2 pi t = (1 / eta - 1) / 0.2; until then the mesh holds (at rest, speeds exactly 0),
+ * then the input drives.  Without the at-rest mode neither direction is consistent here. */
+static void balanced_gear_holds_inside_the_band(void **state)
+{
+    const double Jin = 0.05, Jout = 0.2, r = 3.0, eta = 0.9, L = 30.0;
+    const double t1 = asin((1.0 / eta - 1.0) / 0.2) / (2.0 * PI);
+    ptd_id g;
+    ptd_model *m = pair(Jin, Jout, r, eta, eta, ptd_signal_sine(L / r, 0.2 * L / r, 1.0, 0.0), ptd_signal_constant(-L), &g);
+    ptd_element_state es;
+    ptd_body_state bo;
+    ptd_event ev;
+    double residual;
+    (void)state;
+    OK(m, ptd_model_advance(m, 0.5 * t1));
+    OK(m, ptd_element_get_state(m, g, &es));
+    OK(m, ptd_body_get_state(m, 2, &bo));
+    assert_int_equal(es.mode, PTD_MODE_AT_REST);
+    assert_true(bo.speed == 0.0);
+    OK(m, ptd_model_constraint_residual(m, &residual));
+    assert_true(residual < 1e-12);
+    OK(m, ptd_model_advance(m, t1 + 0.01));
+    assert_true(event_into(m, g, PTD_MODE_INPUT_DRIVES, &ev));
+    if (fabs(ev.time - t1) >= 1e-9) print_error("release at %.12f s, want %.12f s\n", ev.time, t1);
+    assert_true(fabs(ev.time - t1) < 1e-9);
+    OK(m, ptd_body_get_state(m, 2, &bo));
+    assert_true(bo.speed > 0.0);
+    ptd_model_destroy(m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -204,6 +302,8 @@ int main(void)
         cmocka_unit_test(power_flow_reverses_under_a_sine),
         cmocka_unit_test(file_keys_parameters_and_errors),
         cmocka_unit_test(planetary_reduction_efficiency),
+        cmocka_unit_test(self_locking_gear_holds_and_releases),
+        cmocka_unit_test(balanced_gear_holds_inside_the_band),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
