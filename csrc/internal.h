@@ -233,6 +233,7 @@ struct ptd__element {
     int rest_bit;          /* the mask bit of its at-rest row (elements with rest_row), else -1 */
     int state0, n_states;  /* its continuous states x[state0 .. state0 + n_states) */
     ptd_mode mode, user_initial_mode;
+    ptd_mode mode_prev;    /* the mode before the last change (the consistent-mode search reads it) */
     int redundant;         /* stuck, but its row is implied by the other active rows */
     double tau;            /* torque of the last stored evaluation */
     char *param_names;     /* "<name>.<key>" of every key of cls->params, one after the other */

@@ -66,18 +66,23 @@ ptd_mode ptd__loss_after_crossing(ptd_model *m, ptd__element *el, double t, cons
 double ptd__loss_overload(ptd_model *m, ptd__element *el, double t, const double *x, double lam, ptd_mode *to)
 {
     double alpha = m->now.lambda[el->row0], beta = lam, s = alpha + beta >= 0.0 ? 1.0 : -1.0;
-    double scale = fabs(alpha) + fabs(beta), tol = 1e-9 * scale;
+    double scale = fabs(alpha) + fabs(beta), tol = 1e-9 * scale, excess;
     (void)t; (void)x;
     if (el->mode != PTD_MODE_AT_REST) return -1.0;
     if (s * alpha < -tol && s * alpha <= s * beta) {
         *to = PTD_MODE_OUTPUT_DRIVES;
-        return -s * alpha / (1.0 + scale);
-    }
-    if (s * beta < -tol) {
+        excess = -s * alpha / (1.0 + scale);
+    } else if (s * beta < -tol) {
         *to = PTD_MODE_INPUT_DRIVES;
-        return -s * beta / (1.0 + scale);
+        excess = -s * beta / (1.0 + scale);
+    } else {
+        return -1.0;
     }
-    return -1.0;
+    /* The side of the band says the direction for a mesh between two bodies; coupled to other
+     * meshes and slipping clutches it may not: a direction just found inconsistent at zero
+     * speed (it brought the mesh here) is not tried again before the other one. */
+    if (*to == el->mode_prev) *to = *to == PTD_MODE_OUTPUT_DRIVES ? PTD_MODE_INPUT_DRIVES : PTD_MODE_OUTPUT_DRIVES;
+    return excess;
 }
 
 /* consistency at the current state: the mode's direction must agree with the power flow, or at

@@ -231,6 +231,11 @@ ptd_status ptd__modes_consistent(ptd_model *m)
     int it, max_it, k, n_hist = 0, new_lock = 0;
     ptd_status st;
     max_it = m->def.max_mode_iterations > 0 ? m->def.max_mode_iterations : 4 * m->n_switch + 16;
+    /* the search's memory starts at this event: the mode each element had before it, if it changed */
+    for (k = 0; k < m->n_switch; ++k) {
+        ptd__element *el = &m->elements[m->switch_element[k]];
+        el->mode_prev = (int)el->mode != m->mode_save[k] ? (ptd_mode)m->mode_save[k] : PTD_MODE_NONE;
+    }
     for (it = 0;; ++it) {
         ptd_mode to = PTD_MODE_NONE;
         unsigned long h;
@@ -240,6 +245,7 @@ ptd_status ptd__modes_consistent(ptd_model *m)
         k = find_violation(m, &to);
         if (k < 0) break;
         if (it >= max_it) return cycle_error(m, "iteration limit reached");
+        m->elements[m->switch_element[k]].mode_prev = m->elements[m->switch_element[k]].mode;
         m->elements[m->switch_element[k]].mode = to;
         h = mode_hash(m);
         for (i = 0; i < n_hist && i < PTD_MODE_HISTORY; ++i)

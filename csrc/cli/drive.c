@@ -97,7 +97,7 @@ int ptd_cli_drive(int argc, char **argv)
     ptd_shift_record rec;
     ptd_tcu_commands cmd;
     FILE *out = NULL, *fsh = NULL, *fev = NULL;
-    double *row = NULL;
+    double *row = NULL, *peak = NULL, *peak_t = NULL; /* peak of each output column (the temperatures) */
     char msg[D_MSG];
     const char *spec;
     long k, n_ticks, out_every, n_in_band = 0, n_band = 0, n_kind[6];
@@ -195,7 +195,10 @@ int ptd_cli_drive(int argc, char **argv)
     n_model_cols = ptd_model_output_count(m);
     n_cols = n_model_cols + 5 + n_cmd;
     row = (double *)malloc((size_t)n_cols * sizeof(double));
-    if (!row) { fprintf(stderr, "ptdyn drive: out of memory\n"); goto done; }
+    peak = (double *)malloc((size_t)(n_model_cols + 1) * sizeof(double));
+    peak_t = (double *)malloc((size_t)(n_model_cols + 1) * sizeof(double));
+    if (!row || !peak || !peak_t) { fprintf(stderr, "ptdyn drive: out of memory\n"); goto done; }
+    for (i = 0; i < n_model_cols; i++) peak[i] = -HUGE_VAL, peak_t[i] = 0.0;
     for (i = 0; i < n_model_cols; i++) fprintf(out, "%s%s", i ? "," : "", ptd_model_output_name(m, i));
     fprintf(out, ",%s.v_kmh,cycle.v_kmh,throttle,gear,shift", vehicle ? ptd_element_name(m, vehicle) : "vehicle");
     for (i = 0; i < n_cmd; i++) fprintf(out, ",%s.p_cmd", cfg.tcu.element[cmd_index[i]].name);
@@ -260,9 +263,14 @@ int ptd_cli_drive(int argc, char **argv)
             prev_pr = pr;
             prev_t = t;
         }
-        if (k % out_every == 0) {
+        if (k % out_every == 0 || summary) {
             int c;
             if ((st = ptd_model_output_row(m, row, n_model_cols)) != PTD_OK) goto core_fail;
+            for (c = 0; c < n_model_cols; c++)
+                if (row[c] > peak[c]) peak[c] = row[c], peak_t[c] = t;
+        }
+        if (k % out_every == 0) {
+            int c;
             row[n_model_cols] = v * 3.6;
             row[n_model_cols + 1] = vref * 3.6;
             row[n_model_cols + 2] = throttle;
@@ -308,6 +316,25 @@ int ptd_cli_drive(int argc, char **argv)
             ptd_element_state est;
             if ((kind == PTD_CLUTCH || kind == PTD_BRAKE || kind == PTD_TORQUE_CONVERTER) && ptd_element_get_state(m, e, &est) == PTD_OK)
                 printf("    %-12s %-16s %14.6g J dissipated\n", ptd_element_name(m, e), ptd_element_kind_string((ptd_element_kind)kind), est.energy);
+            /* a lossy mesh (its power-flow direction is a mode): its loss */
+            if ((kind == PTD_GEAR || kind == PTD_PLANETARY) && ptd_element_get_state(m, e, &est) == PTD_OK && est.mode != PTD_MODE_NONE)
+                printf("    %-12s %-16s %14.6g J dissipated (mesh loss)\n", ptd_element_name(m, e), ptd_element_kind_string((ptd_element_kind)kind), est.energy);
+        }
+        /* the clutches' thermal masses: the peak temperature of each over the run */
+        {
+            int c, hot = -1;
+            for (c = 0; c < n_model_cols; c++) {
+                const char *name = ptd_model_output_name(m, c);
+                size_t len = strlen(name);
+                if (len > 5 && strcmp(name + len - 5, ".temp") == 0) {
+                    if (hot < 0) printf("  peak temperatures:");
+                    printf("%s %.*s %.1f degC (t = %.2f s)", hot < 0 ? "" : ";", (int)(len - 5), name, peak[c] - 273.15, peak_t[c]);
+                    if (hot < 0 || peak[c] > peak[hot]) hot = c;
+                }
+            }
+            if (hot >= 0)
+                printf("\n  hottest: %.*s %.1f degC at t = %.2f s\n", (int)(strlen(ptd_model_output_name(m, hot)) - 5),
+                       ptd_model_output_name(m, hot), peak[hot] - 273.15, peak_t[hot]);
         }
     }
     rc = 0;
@@ -319,6 +346,8 @@ done:
     if (fsh) fclose(fsh);
     if (fev) fclose(fev);
     free(row);
+    free(peak);
+    free(peak_t);
     ptd_cycle_destroy(cyc);
     ptd_driver_destroy(drv);
     ptd_tcu_destroy(tcu);

@@ -82,3 +82,78 @@ def test_forward_gears_sign_and_order():
     assert r["1st"] > r["2nd"] > r["3rd"] > r["4th"] > 0
     w, _, _, _ = drive_in("R")
     assert w["input"] > 0 and w["c1r2"] < 0
+
+
+# ---------------------------------------------------------------- mesh efficiency of each gear
+ETA0 = 0.985  # models/at4.ptd: both sets' basic mesh efficiency (carrier frame)
+GEAR_SET = """
+body s1 inertia=0.01
+body s2 inertia=0.01
+body r1c2 inertia=0.01
+body c1r2 inertia=0.01
+planetary pg1 sun=s1 ring=r1c2 carrier=c1r2 teeth_sun=39 teeth_ring=72 efficiency={eta0}
+planetary pg2 sun=s2 ring=c1r2 carrier=r1c2 teeth_sun=40 teeth_ring=87 efficiency={eta0}
+damper load c1r2 ground damping=1.0
+source t_in {input} torque=100
+{holds}
+"""
+# the engaged elements of each gear as rigid joints: the input member(s) and the held member
+GEAR_SET_HOLDS = {
+    "1st": ("s1", "joint lr r1c2 ground"),
+    "2nd": ("s1", "joint b2 s2 ground"),
+    "3rd": ("s1", "joint od s1 r1c2"),
+    "4th": ("r1c2", "joint b2 s2 ground"),
+    "R": ("s2", "joint lr r1c2 ground"),
+}
+
+
+def gear_efficiency_closed_form(gear, eta0):
+    """The efficiency of each gear from eta0 by the carrier-frame method (docs/method.md section 5):
+    in each set the ring receives k c times the sun's torque, c = eta0 while the sun drives
+    relative to the carrier and 1/eta0 while the ring does, the carrier the balance.
+      1st  sun in, ring held, carrier out (front set):          (1 + k1 eta0) / (1 + k1)
+      2nd  front set as 1st, its ring loaded by the rear carrier, rear sun held; in the rear set the
+           ring drives (its carrier turns forward, the sun stands):
+           out = (1 + k1 eta0) - k1 k2 eta0 / (eta0 + k2), lossless 1 + k1 / (1 + k2)
+      3rd  both sets turn as a block, no mesh moves:            1
+      4th  carrier in, sun held, ring out (rear set); in the carrier frame the sun drives:
+           eta0 (1 + k2) / (1 + k2 eta0)
+      R    sun in, carrier held, ring out (rear set): a fixed-axis train, eta0."""
+    k1, k2 = K1, K2
+    return {
+        "1st": (1 + k1 * eta0) / (1 + k1),
+        "2nd": ((1 + k1 * eta0) - k1 * k2 * eta0 / (eta0 + k2)) / (1 + k1 / (1 + k2)),
+        "3rd": 1.0,
+        "4th": eta0 * (1 + k2) / (1 + k2 * eta0),
+        "R": eta0,
+    }[gear]
+
+
+@pytest.mark.parametrize("gear", ["1st", "2nd", "3rd", "4th", "R"])
+def test_gear_set_efficiency_in_each_gear(gear):
+    """The at4 gear set with models/at4.ptd's eta0, driven by 100 N m into a damper load, reaches
+    a steady state (accelerations below 1e-12 of the speeds after 40 time constants); then the
+    gear's efficiency P_out / P_in = c w_out^2 / (T w_in) must equal the hand calculation to 1e-9,
+    its ratio the Willis form, and the two sets' loss powers must add up to P_in - P_out."""
+    text = open(MODEL).read()
+    assert "efficiency=%g" % ETA0 in text  # the figure of the model file this test stands for
+    inp, holds = GEAR_SET_HOLDS[gear]
+    m = ptdyn.Model.loads(GEAR_SET.format(eta0=ETA0, input=inp, holds=holds), max_step=1e-3)
+    try:
+        m.finalize()
+        m.advance(4.0)
+        w = dict(zip([b.name for b in m.bodies], m.speeds))
+        ratio = w[inp] / w["c1r2"]
+        assert ratio == pytest.approx(CLOSED_FORM[gear], rel=1e-9)
+        p_in = 100.0 * w[inp]
+        p_out = 1.0 * w["c1r2"] ** 2
+        eta = p_out / p_in
+        want = gear_efficiency_closed_form(gear, ETA0)
+        assert eta == pytest.approx(want, rel=1e-9, abs=0), (gear, eta, want)
+        row = dict(zip(m.output_names, m.output_row()))
+        loss = row["pg1.loss"] + row["pg2.loss"]
+        assert loss == pytest.approx(p_in - p_out, rel=1e-6, abs=1e-9 * p_in)
+        if gear == "3rd":  # no mesh moves: no loss, whichever consistent mode the sets are in
+            assert abs(row["pg1.loss"]) + abs(row["pg2.loss"]) <= 1e-9 * p_in
+    finally:
+        m.close()
