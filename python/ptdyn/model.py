@@ -547,8 +547,9 @@ class Model(object):
                  internal=False, efficiency=None, efficiency_backward=None):
         """Simple gear w_input = ratio * w_output: give ``ratio`` (signed, nonzero), or the tooth
         counts (ratio = -teeth_output/teeth_input, + for an internal mesh).  ``efficiency`` eta
-        in (0, 1] when the input drives and ``efficiency_backward`` (default eta) when the output
-        drives make a lossy mesh whose power-flow direction is a mode (docs/method.md section 5).
+        in (0, 1] when the input drives and ``efficiency_backward`` (default eta; <= 1, nonzero,
+        below 0 for a self-locking gear) when the output drives make a lossy mesh whose power-flow
+        direction is a mode, at rest holding any ratio between the two (docs/method.md section 5).
         Torque = delivered by the input body into the gear [N*m]."""
         return self._add_element(
             lib.ptd_add_gear, "ptd_gear_def", lib.ptd_default_gear_def(), name,

@@ -7,8 +7,8 @@ moves; in 4th (od + b2) the front set's sun turns free.  The final drive loses i
 The sums over the gears of the 10 ms trapezoid must match each mesh's exact loss integral (its
 element energy, printed by the drive summary) to 1 %, and the drive's energy balance must close:
 engine work (with the controller's torque reduction) = road work + every loss (clutches,
-converter, meshes, brakes, drive-shaft damper) + the kinetic energy gained, to 0.5 % of the
-engine work (the 10 ms trapezoids of the sampled powers)."""
+converter, meshes, brakes, drive-shaft damper) + the kinetic energy gained, to 0.1 % of the
+engine work (measured 2e-5; the 10 ms trapezoids of the sampled powers)."""
 import importlib.util
 import pathlib
 import re
@@ -64,5 +64,5 @@ def test_wot_losses_per_gear_follow_the_power_paths():
     work += float(np.sum(0.5 * (p_add[1:] + p_add[:-1]) * np.diff(t)))
     losses += abs(float(np.sum(0.5 * (p_damper[1:] + p_damper[:-1]) * np.diff(t))))
     print("balance residual %.3g of the engine work" % ((work - road - losses - kinetic) / work))
-    assert work == pytest.approx(road + losses + kinetic, rel=0.005)
+    assert work == pytest.approx(road + losses + kinetic, rel=1e-3)
     assert re.search(r"hottest: b2 1[0-9][0-9]\.[0-9] degC", summary), summary
