@@ -196,7 +196,7 @@ typedef struct ptd_model_def {
     double h_max;             /* DP54: largest step [s] (default 0.01) */
 } ptd_model_def;
 
-/** ptd_model_def.prefactor: factor active sets as they are met, or all at finalize (at most 12 switchable elements, 4096 sets: a bounded worst case for rigs). */
+/** ptd_model_def.prefactor: factor active sets as they are met, or all at finalize (at most 12 mask bits -- one per switchable element, two per lossy mesh --, 4096 sets: a bounded worst case for rigs). */
 enum { PTD_PREFACTOR_NONE = 0, PTD_PREFACTOR_ALL = 1 };
 
 /** ptd_model_def.method: the integration method. */

@@ -3,6 +3,7 @@
  * reversals under a sine torque at their closed-form times, the energy balance (input work =
  * kinetic energy + losses), the file keys and parameters. */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "support.h"
@@ -294,6 +295,60 @@ static void balanced_gear_holds_inside_the_band(void **state)
     ptd_model_destroy(m);
 }
 
+/* The at-rest row is an active set like any other: prefactor all counts a lossy mesh's three modes
+ * (gear 3 x brake 2 = 6 sets), and a run that holds, releases and brakes factors nothing after
+ * finalize.  A snapshot taken at rest continues bit-identically (snapshots accept the power-flow
+ * modes). */
+static void prefactor_and_snapshot_with_the_rest_mode(void **state)
+{
+    const double Jin = 0.05, Jout = 0.2, r = 3.0, eta = 0.9, L = 30.0;
+    ptd_model_def d = ptd_default_model_def();
+    ptd_model *m;
+    ptd_id in, out, g, s, b;
+    ptd_gear_def gd = ptd_default_gear_def();
+    ptd_torque_source_def sd = ptd_default_torque_source_def();
+    ptd_clutch_def bd = ptd_default_brake_def();
+    ptd_model_info i0, i1;
+    ptd_body_state x1, x2;
+    long size;
+    void *buf;
+    (void)state;
+    d.max_step = 1e-4;
+    d.prefactor = PTD_PREFACTOR_ALL;
+    assert_int_equal(ptd_model_create(&d, &m), PTD_OK);
+    in = body(m, "in", Jin, 0.0);
+    out = body(m, "out", Jout, 0.0);
+    gd.name = "g"; gd.input = in; gd.output = out; gd.ratio = r; gd.efficiency = eta; gd.efficiency_backward = eta;
+    OK(m, ptd_add_gear(m, &gd, &g));
+    sd.name = "t_in"; sd.body = in; sd.torque = ptd_signal_sine(L / r, 0.2 * L / r, 1.0, 0.0);
+    OK(m, ptd_add_torque_source(m, &sd, &s));
+    sd.name = "t_out"; sd.body = out; sd.torque = ptd_signal_constant(-L);
+    OK(m, ptd_add_torque_source(m, &sd, &s));
+    bd.name = "b"; bd.a = out; bd.faces = 2; bd.r_eff = 0.1; bd.mu_static = 0.3; bd.mu_kinetic = 0.3;
+    bd.force = ptd_signal_step(0.6, 0.0, 2000.0);               /* brakes the output from 0.6 s */
+    OK(m, ptd_add_brake(m, &bd, &b));
+    OK(m, ptd_model_finalize(m));
+    OK(m, ptd_model_get_info(m, &i0));
+    assert_int_equal(i0.n_cached_sets, 6);
+    OK(m, ptd_model_advance(m, 0.05));                           /* at rest */
+    OK(m, ptd_model_state_size(m, &size));
+    buf = malloc((size_t)size);
+    assert_non_null(buf);
+    OK(m, ptd_model_save_state(m, buf, size));
+    OK(m, ptd_model_advance(m, 1.5));
+    OK(m, ptd_model_get_info(m, &i1));
+    assert_true(i1.n_events >= 3);                               /* rest -> input drives -> ... -> brake */
+    assert_int_equal(i1.n_analyze, i0.n_analyze);
+    assert_int_equal(i1.n_factor, i0.n_factor);
+    OK(m, ptd_body_get_state(m, 2, &x1));
+    OK(m, ptd_model_restore_state(m, buf, size));
+    OK(m, ptd_model_advance(m, 1.5));
+    OK(m, ptd_body_get_state(m, 2, &x2));
+    assert_memory_equal(&x1, &x2, sizeof x1);
+    free(buf);
+    ptd_model_destroy(m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -304,6 +359,7 @@ int main(void)
         cmocka_unit_test(planetary_reduction_efficiency),
         cmocka_unit_test(self_locking_gear_holds_and_releases),
         cmocka_unit_test(balanced_gear_holds_inside_the_band),
+        cmocka_unit_test(prefactor_and_snapshot_with_the_rest_mode),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
