@@ -380,6 +380,12 @@ static double actual_pressure(const ptd_model *m, const ptd__element *el)
     return c->lag > 0.0 ? m->x[el->state0 + c->ip] : ptd__signal_value(m, &c->pressure, m->t);
 }
 
+/* the friction torque: the lock's lambda while stuck */
+static double clutch_torque(const ptd_model *m, const ptd__element *el)
+{
+    return el->mode == PTD_MODE_STUCK ? m->now.lambda[m->n_fixed + el->sw] : el->tau;
+}
+
 static void clutch_state(const ptd_model *m, const ptd__element *el, ptd_element_state *out)
 {
     const clutch_data *c = CCLUTCH(el);
@@ -387,7 +393,7 @@ static void clutch_state(const ptd_model *m, const ptd__element *el, ptd_element
     out->slip = PTD_REL_SPEED(m->w, el);
     out->capacity = c->mu_static * (double)c->faces * c->r_eff * (f > 0.0 ? f : 0.0);
     if (c->thermal && c->mu_temp.n > 0) out->capacity *= ptd__table_value(&c->mu_temp, m->x[el->state0 + c->iT]);
-    out->torque = el->mode == PTD_MODE_STUCK ? m->now.lambda[m->n_fixed + el->sw] : el->tau;
+    out->torque = clutch_torque(m, el);
     out->energy = m->x[el->state0];
 }
 
@@ -457,26 +463,26 @@ const ptd__class ptd__clutch_class = {
     PTD_CLUTCH, "clutch", sizeof(clutch_data),
     NULL, NULL, ptd__one_state, NULL, clutch_force, 1, clutch_knots,
     clutch_state, clutch_torque_on, ptd__mode_outputs, ptd__mode_output_values, clutch_free,
-    &ptd__friction_switch, &clutch_law, 0, NULL, clutch_params, 0, NULL
+    &ptd__friction_switch, &clutch_law, 0, NULL, clutch_params, 0, NULL, clutch_torque
 };
 
 const ptd__class ptd__brake_class = {
     PTD_BRAKE, "brake", sizeof(clutch_data),
     NULL, NULL, ptd__one_state, NULL, clutch_force, 1, clutch_knots,
     clutch_state, clutch_torque_on, ptd__mode_outputs, ptd__mode_output_values, clutch_free,
-    &ptd__friction_switch, &clutch_law, 0, NULL, clutch_params, 0, NULL
+    &ptd__friction_switch, &clutch_law, 0, NULL, clutch_params, 0, NULL, NULL
 };
 
 static const ptd__class hydraulic_clutch_class = {
     PTD_CLUTCH, "clutch", sizeof(clutch_data),
     NULL, NULL, hydraulic_states, hydraulic_init_states, clutch_force, 1, clutch_knots,
     clutch_state, clutch_torque_on, hydraulic_outputs, hydraulic_output_values, clutch_free,
-    &ptd__friction_switch, &clutch_law, 1, NULL, hydraulic_params, 0, NULL
+    &ptd__friction_switch, &clutch_law, 1, NULL, hydraulic_params, 0, NULL, NULL
 };
 
 static const ptd__class hydraulic_brake_class = {
     PTD_BRAKE, "brake", sizeof(clutch_data),
     NULL, NULL, hydraulic_states, hydraulic_init_states, clutch_force, 1, clutch_knots,
     clutch_state, clutch_torque_on, hydraulic_outputs, hydraulic_output_values, clutch_free,
-    &ptd__friction_switch, &clutch_law, 1, NULL, hydraulic_params, 0, NULL
+    &ptd__friction_switch, &clutch_law, 1, NULL, hydraulic_params, 0, NULL, NULL
 };

@@ -88,5 +88,5 @@ static double damper_step_limit(const ptd_model *m, const ptd__element *el)
 const ptd__class ptd__damper_class = {
     PTD_DAMPER, "damper", sizeof(damper_data),
     NULL, NULL, ptd__one_state, NULL, damper_force, 0, NULL,
-    damper_state, ptd__pair_torque_on, NULL, NULL, NULL, NULL, NULL, 0, damper_step_limit, damper_params, 1, NULL
+    damper_state, ptd__pair_torque_on, NULL, NULL, NULL, NULL, NULL, 0, damper_step_limit, damper_params, 1, NULL, NULL
 };

@@ -186,6 +186,12 @@ static void engine_force(ptd_model *m, ptd__element *el, const ptd__point *p)
 }
 
 /* torque on the crankshaft: the force routine's, and the friction lambda while stopped */
+/* the map's torque less, while stalled, what the lock holds */
+static double engine_output_torque(const ptd_model *m, const ptd__element *el)
+{
+    return el->tau - (el->mode == PTD_MODE_STUCK ? m->now.lambda[m->n_fixed + el->sw] : 0.0);
+}
+
 static void engine_state(const ptd_model *m, const ptd__element *el, ptd_element_state *out)
 {
     const engine_data *e = (const engine_data *)el->data;
@@ -211,7 +217,7 @@ static void engine_state(const ptd_model *m, const ptd__element *el, ptd_element
     }
     out->slip = m->w[el->a];
     out->capacity = t0 < 0.0 ? -t0 : 0.0;
-    out->torque = el->tau - (el->mode == PTD_MODE_STUCK ? m->now.lambda[m->n_fixed + el->sw] : 0.0);
+    out->torque = engine_output_torque(m, el);
 }
 
 static int engine_knots(const ptd__element *el, double *out)
@@ -239,5 +245,5 @@ const ptd__class ptd__engine_class = {
     PTD_ENGINE, "engine", sizeof(engine_data),
     NULL, NULL, NULL, NULL, engine_force, 0, engine_knots,
     engine_state, ptd__applied_torque_on, ptd__mode_outputs, ptd__mode_output_values, engine_free,
-    &ptd__friction_switch, &engine_law, 0, NULL, engine_params, 0, NULL
+    &ptd__friction_switch, &engine_law, 0, NULL, engine_params, 0, NULL, engine_output_torque
 };

@@ -152,7 +152,7 @@ static void gear_state(const ptd_model *m, const ptd__element *el, ptd_element_s
 const ptd__class ptd__gear_class = {
     PTD_GEAR, "gear", sizeof(gear_data),
     gear_rows, NULL, NULL, NULL, NULL, 0, NULL,
-    gear_state, NULL, NULL, NULL, NULL, NULL, NULL, 0, NULL, gear_params, 0, NULL
+    gear_state, NULL, NULL, NULL, NULL, NULL, NULL, 0, NULL, gear_params, 0, NULL, NULL
 };
 
 /* ------------------------------------------------------------------ lossy gear */
@@ -230,5 +230,5 @@ static const ptd__class lossy_gear_class = {
     PTD_GEAR, "gear", sizeof(gear_data),
     lossy_rows, NULL, ptd__one_state, NULL, NULL, 0, NULL,
     ptd__loss_state, NULL, ptd__loss_outputs, ptd__loss_output_values, NULL, &lossy_switch, NULL, 0, NULL, lossy_params, 0,
-    ptd__loss_after_solve
+    ptd__loss_after_solve, NULL
 };

@@ -48,5 +48,5 @@ static void joint_state(const ptd_model *m, const ptd__element *el, ptd_element_
 const ptd__class ptd__joint_class = {
     PTD_JOINT, "joint", sizeof(joint_data),
     joint_rows, NULL, NULL, NULL, NULL, 0, NULL,
-    joint_state, NULL, NULL, NULL, NULL, NULL, NULL, 0, NULL, NULL, 0, NULL
+    joint_state, NULL, NULL, NULL, NULL, NULL, NULL, 0, NULL, NULL, 0, NULL, NULL
 };

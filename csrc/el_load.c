@@ -100,7 +100,7 @@ static void load_state(const ptd_model *m, const ptd__element *el, ptd_element_s
 {
     out->slip = m->w[el->a];
     out->capacity = LOAD(el)->c0;
-    out->torque = el->tau + (el->mode == PTD_MODE_STUCK ? m->now.lambda[m->n_fixed + el->sw] : 0.0);
+    out->torque = ptd__tau_and_lock(m, el);
     out->energy = m->x[el->state0];
 }
 
@@ -114,5 +114,5 @@ const ptd__class ptd__load_class = {
     PTD_LOAD, "load", sizeof(load_data),
     NULL, NULL, ptd__one_state, NULL, load_force, 0, NULL,
     load_state, load_torque_on, ptd__mode_outputs, ptd__mode_output_values, NULL,
-    &ptd__friction_switch, &load_law, 0, NULL, load_params, 0, NULL
+    &ptd__friction_switch, &load_law, 0, NULL, load_params, 0, NULL, ptd__tau_and_lock
 };

@@ -147,5 +147,5 @@ const ptd__class ptd__one_way_clutch_class = {
     PTD_ONE_WAY_CLUTCH, "one_way_clutch", sizeof(one_way_data),
     NULL, NULL, NULL, NULL, NULL, 0, NULL,
     owc_state, NULL, ptd__mode_outputs, ptd__mode_output_values, NULL,
-    &owc_switch, NULL, 0, NULL, owc_params, 0, NULL
+    &owc_switch, NULL, 0, NULL, owc_params, 0, NULL, NULL
 };

@@ -130,7 +130,7 @@ static void planetary_state(const ptd_model *m, const ptd__element *el, ptd_elem
 const ptd__class ptd__planetary_class = {
     PTD_PLANETARY, "planetary", sizeof(planetary_data),
     planetary_rows, NULL, NULL, NULL, NULL, 0, NULL,
-    planetary_state, NULL, NULL, NULL, NULL, NULL, NULL, 0, NULL, planetary_params, 0, NULL
+    planetary_state, NULL, NULL, NULL, NULL, NULL, NULL, 0, NULL, planetary_params, 0, NULL, NULL
 };
 
 /* ------------------------------------------------------------------ basic mesh efficiency */
@@ -201,5 +201,5 @@ static const ptd__class lossy_planetary_class = {
     PTD_PLANETARY, "planetary", sizeof(planetary_data),
     lossy_planetary_rows, NULL, ptd__one_state, NULL, NULL, 0, NULL,
     ptd__loss_state, NULL, ptd__loss_outputs, ptd__loss_output_values, NULL, &lossy_planetary_switch, NULL, 0, NULL,
-    lossy_planetary_params, 0, ptd__loss_after_solve
+    lossy_planetary_params, 0, ptd__loss_after_solve, NULL
 };

@@ -111,5 +111,5 @@ const ptd__class ptd__speed_torque_class = {
     PTD_SPEED_TORQUE, "speed_torque", sizeof(speed_torque_data),
     NULL, NULL, ptd__one_state, NULL, speed_torque_force, 0, NULL,
     speed_torque_state, ptd__applied_torque_on, NULL, NULL, NULL,
-    NULL, NULL, 0, NULL, speed_torque_params, 0, NULL
+    NULL, NULL, 0, NULL, speed_torque_params, 0, NULL, NULL
 };

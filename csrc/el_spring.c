@@ -105,5 +105,5 @@ static double spring_step_limit(const ptd_model *m, const ptd__element *el)
 const ptd__class ptd__spring_class = {
     PTD_SPRING, "spring", sizeof(spring_data),
     NULL, NULL, NULL, NULL, spring_force, 0, NULL,
-    spring_state, ptd__pair_torque_on, NULL, NULL, NULL, NULL, NULL, 0, spring_step_limit, spring_params, 1, NULL
+    spring_state, ptd__pair_torque_on, NULL, NULL, NULL, NULL, NULL, 0, spring_step_limit, spring_params, 1, NULL, NULL
 };

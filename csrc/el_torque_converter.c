@@ -137,5 +137,5 @@ const ptd__class ptd__torque_converter_class = {
     NULL, NULL, ptd__one_state, NULL, converter_force, 0, NULL,
     converter_state, converter_torque_on, NULL, NULL, converter_free, NULL, NULL, 0, NULL,
     NULL, /* its keys are tables (sr, k, tr): not parameters */
-    0     /* it slips: pump and turbine are separate groups of initial speeds */, NULL
+    0     /* it slips: pump and turbine are separate groups of initial speeds */, NULL, NULL
 };

@@ -63,5 +63,5 @@ static const ptd__param source_params[] = {
 const ptd__class ptd__torque_source_class = {
     PTD_TORQUE_SOURCE, "torque_source", sizeof(source_data),
     NULL, NULL, NULL, NULL, source_force, 0, source_knots,
-    ptd__tau_state, ptd__applied_torque_on, NULL, NULL, source_free, NULL, NULL, 0, NULL, source_params, 0, NULL
+    ptd__tau_state, ptd__applied_torque_on, NULL, NULL, source_free, NULL, NULL, 0, NULL, source_params, 0, NULL, NULL
 };

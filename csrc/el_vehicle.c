@@ -194,7 +194,7 @@ static void vehicle_state(const ptd_model *m, const ptd__element *el, ptd_elemen
     double roll = v->mass * v->gravity * v->rolling_resistance * cos(ptd__signal_value(m, &v->grade, m->t));
     out->slip = m->w[el->a];
     out->capacity = v->radius * (roll > 0.0 ? roll : 0.0);
-    out->torque = el->tau + (el->mode == PTD_MODE_STUCK ? m->now.lambda[m->n_fixed + el->sw] : 0.0);
+    out->torque = ptd__tau_and_lock(m, el);
 }
 
 static double vehicle_torque_on(const ptd_model *m, const ptd__element *el, int b)
@@ -212,5 +212,5 @@ const ptd__class ptd__vehicle_class = {
     PTD_VEHICLE, "vehicle", sizeof(vehicle_data),
     NULL, vehicle_prepare, NULL, NULL, vehicle_force, 0, vehicle_knots,
     vehicle_state, vehicle_torque_on, ptd__mode_outputs, ptd__mode_output_values, vehicle_free,
-    &ptd__friction_switch, &vehicle_law, 0, NULL, vehicle_params, 0, NULL
+    &ptd__friction_switch, &vehicle_law, 0, NULL, vehicle_params, 0, NULL, ptd__tau_and_lock
 };

@@ -258,3 +258,10 @@ double ptd__torque_tol(double capacity)
 {
     return 1e-9 + 1e-11 * capacity;
 }
+
+/* The output torque of an element whose force routine's torque is joined, while it is stuck, by
+ * the lambda of its lock (a load's or the vehicle's Coulomb part at rest). */
+double ptd__tau_and_lock(const ptd_model *m, const ptd__element *el)
+{
+    return el->tau + (el->mode == PTD_MODE_STUCK ? m->now.lambda[m->n_fixed + el->sw] : 0.0);
+}

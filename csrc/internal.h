@@ -220,6 +220,9 @@ struct ptd__class {
     /* After the augmented solve of every evaluation (the stage lambdas are then computed): state
      * derivatives that depend on constraint torques (a lossy gear's loss power).  NULL: none. */
     void (*after_solve)(ptd_model *m, ptd__element *el, const ptd__point *p, const double *lambda);
+    /* The torque of the element state alone (the output row's <e>.tau column), where the whole
+     * state costs more (capacities, map lookups); NULL: from state(). */
+    double (*torque)(const ptd_model *m, const ptd__element *el);
 };
 
 struct ptd__element {
@@ -344,6 +347,7 @@ struct ptd_model {
     /* output columns (finalize): names in one block */
     int n_outputs;
     const char **output_names;
+    int *element_columns;        /* per element: its extra output columns (cls->outputs, fixed at finalize) */
     char *output_name_block;
 
     long n_steps;
@@ -422,6 +426,8 @@ int ptd__param_present(const ptd__element *el, const ptd__param *p);
 int ptd__param_count(const ptd__element *el);
 int ptd__integral(double v, int *out);
 /* "kind 'name'" of an element, for messages (buffer of at least 160 bytes). */
+/* el->tau plus, while stuck, its lock's lambda (ptd__class.torque of loads and the vehicle) */
+double ptd__tau_and_lock(const ptd_model *m, const ptd__element *el);
 void ptd__owner(char *owner, const ptd__element *el);
 /* Macros, not functions: they sit in every force routine and guard, and the core is built without
  * link-time inlining.  PTD_AT: v[b], 0 for the ground (b < 0); PTD_APPLY_PAIR: tau transmitted from

@@ -228,7 +228,8 @@ ptd_status ptd__outputs_build(ptd_model *m)
     }
     m->output_names = (const char **)ptd__alloc(m, (size_t)n * sizeof(char *));
     m->output_name_block = (char *)ptd__alloc(m, bytes);
-    if (!m->output_names || !m->output_name_block) return ptd__fail(m, PTD_ERR_NOMEM, "out of memory in finalize (output names)");
+    m->element_columns = (int *)ptd__alloc(m, (size_t)(m->n_elements + 1) * sizeof(int));
+    if (!m->output_names || !m->output_name_block || !m->element_columns) return ptd__fail(m, PTD_ERR_NOMEM, "out of memory in finalize (output names)");
     p = m->output_name_block;
     put_name(m, &c, &p, "t", NULL);
     for (i = 0; i < m->n_bodies; ++i)
@@ -236,6 +237,7 @@ ptd_status ptd__outputs_build(ptd_model *m)
     for (i = 0; i < m->n_elements; ++i) put_name(m, &c, &p, m->elements[i].name, "tau");
     for (i = 0; i < m->n_elements; ++i) {
         nc = element_columns(&m->elements[i], cols);
+        m->element_columns[i] = nc;
         for (k = 0; k < nc; ++k) put_name(m, &c, &p, m->elements[i].name, cols[k]);
     }
     put_name(m, &c, &p, "dof", NULL);
@@ -247,6 +249,7 @@ void ptd__outputs_free(ptd_model *m)
 {
     ptd__free(m, (void *)m->output_names);
     ptd__free(m, m->output_name_block);
+    ptd__free(m, m->element_columns);
 }
 
 int ptd_model_output_count(const ptd_model *m)
@@ -273,16 +276,22 @@ ptd_status ptd_model_output_row(const ptd_model *m, double *row, int n)
         row[c++] = m->now.wdot[i];
     }
     for (i = 0; i < m->n_elements; ++i) {
+        const ptd__element *el = &m->elements[i];
         ptd_element_state es;
-        ptd_element_get_state(m, i + 1, &es);
+        if (el->cls->torque) {
+            row[c++] = el->cls->torque(m, el); /* (the whole state costs capacities and map lookups) */
+            continue;
+        }
+        memset(&es, 0, sizeof es);
+        es.mode = el->sw >= 0 ? el->mode : PTD_MODE_NONE;
+        if (el->cls->state) el->cls->state(m, el, &es);
         row[c++] = es.torque;
     }
     for (i = 0; i < m->n_elements; ++i) {
         const ptd__element *el = &m->elements[i];
-        int nc = element_columns(el, NULL);
-        if (nc == 0) continue;
+        if (!el->cls->output_values) continue;
         el->cls->output_values(m, el, row + c);
-        c += nc;
+        c += m->element_columns[i];
     }
     row[c++] = (double)(m->n_bodies - ptd__solver_active_rows(m));
     return PTD_OK;
