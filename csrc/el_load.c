@@ -1,7 +1,9 @@
-/* Speed-dependent load on a body: resisting torque tau = c0 sign(w) + c1 w + c2 w |w| (fan, pump,
- * churning and aero-type losses).  The constant part is Coulomb friction to the ground with the
- * shared exact stick-slip rules (friction.c): a load never drives a body through zero speed, and at
- * rest it holds any demand up to c0.  Its dissipated energy is a continuous state. */
+/* Speed-dependent load on a body: resisting torque tau = (c0 + D(|w|)) sign(w) + c1 w + c2 w |w|
+ * (fan, pump, churning, bearing drag and aero-type losses; D an optional table over speed, e.g. a
+ * measured bearing drag).  The part at zero speed, c0 + D(0), is Coulomb friction to the ground
+ * with the shared exact stick-slip rules (friction.c): a load never drives a body through zero
+ * speed, and at rest it holds any demand up to c0 + D(0).  Its dissipated energy is a continuous
+ * state. */
 #include <string.h>
 #include <math.h>
 #include "internal.h"
@@ -10,9 +12,12 @@ extern const ptd__class ptd__load_class;
 
 typedef struct load_data {
     double c0, c1, c2;
+    ptd__table drag;   /* D(|w|) (n == 0: none) */
+    double drag0;      /* D(0): joins c0 in the Coulomb part */
 } load_data;
 
 #define LOAD(el) ((const load_data *)(el)->data)
+#define LOAD_MUT(el) ((load_data *)(el)->data)
 
 ptd_load_def ptd_default_load_def(void)
 {
@@ -41,20 +46,36 @@ ptd_status ptd_add_load(ptd_model *m, const ptd_load_def *def, ptd_id *out_id)
     d->c0 = def->c0;
     d->c1 = def->c1;
     d->c2 = def->c2;
+    if (!st && def->n_drag_points < 0)
+        st = ptd__fail(m, PTD_ERR_VALUE, "%s: n_drag_points = %d must be >= 0", owner, def->n_drag_points);
+    if (!st && def->n_drag_points > 0) {
+        int i;
+        st = ptd__table_copy(m, owner, "drag(speed)", def->n_drag_points, def->drag_speeds, def->drag_torques, &d->drag);
+        for (i = 0; !st && i < d->drag.n; ++i) {
+            if (!(d->drag.x[i] >= 0.0))
+                st = ptd__fail(m, PTD_ERR_VALUE, "%s: drag table speed %d = %g rad/s must be >= 0 (the table is over |w|)", owner, i + 1,
+                               d->drag.x[i]);
+            else if (!ptd__finite(d->drag.y[i]) || !(d->drag.y[i] >= 0.0))
+                st = ptd__fail(m, PTD_ERR_VALUE, "%s: drag table torque %d = %g N*m must be finite and >= 0 (it resists)", owner, i + 1,
+                               d->drag.y[i]);
+        }
+        if (!st) d->drag0 = ptd__table_value(&d->drag, 0.0);
+    }
     return ptd__finish_element(m, st, out_id);
 }
 
-/* the Coulomb part: constant capacity c0, kinetic torque c0 */
+/* the Coulomb part: constant capacity c0 + D(0), kinetic torque the same (the rest of D is the
+ * force routine's, over speed) */
 static double load_c0(ptd_model *m, ptd__element *el, double t, const double *x)
 {
     (void)m; (void)t; (void)x;
-    return LOAD(el)->c0;
+    return LOAD(el)->c0 + LOAD(el)->drag0;
 }
 
 static double load_kinetic(ptd_model *m, ptd__element *el, double t, const double *x, double slip)
 {
     (void)m; (void)t; (void)x; (void)slip;
-    return LOAD(el)->c0;
+    return LOAD(el)->c0 + LOAD(el)->drag0;
 }
 
 static double get_c0(const ptd__element *el) { return LOAD(el)->c0; }
@@ -89,7 +110,10 @@ static void load_force(ptd_model *m, ptd__element *el, const ptd__point *p)
     double w = p->w[el->a];
     double tau = d->c1 * w + d->c2 * w * fabs(w);
     (void)m;
-    if (el->mode == PTD_MODE_SLIP_POSITIVE || el->mode == PTD_MODE_SLIP_NEGATIVE) tau += (double)el->mode * d->c0;
+    if (el->mode == PTD_MODE_SLIP_POSITIVE || el->mode == PTD_MODE_SLIP_NEGATIVE) {
+        double drag = d->drag.n > 0 ? ptd__table_eval(&LOAD_MUT(el)->drag, fabs(w)) : 0.0;
+        tau += (double)el->mode * (d->c0 + drag);
+    }
     p->Q[el->a] -= tau;
     p->xdot[el->state0] = tau * w;
     if (p->store) el->tau = tau;
@@ -99,9 +123,14 @@ static void load_force(ptd_model *m, ptd__element *el, const ptd__point *p)
 static void load_state(const ptd_model *m, const ptd__element *el, ptd_element_state *out)
 {
     out->slip = m->w[el->a];
-    out->capacity = LOAD(el)->c0;
+    out->capacity = LOAD(el)->c0 + LOAD(el)->drag0;
     out->torque = ptd__tau_and_lock(m, el);
     out->energy = m->x[el->state0];
+}
+
+static void load_free(ptd_model *m, ptd__element *el)
+{
+    ptd__table_free(m, &LOAD_MUT(el)->drag);
 }
 
 static double load_torque_on(const ptd_model *m, const ptd__element *el, int b)
@@ -113,6 +142,6 @@ static double load_torque_on(const ptd_model *m, const ptd__element *el, int b)
 const ptd__class ptd__load_class = {
     PTD_LOAD, "load", sizeof(load_data),
     NULL, NULL, ptd__one_state, NULL, load_force, 0, NULL,
-    load_state, load_torque_on, ptd__mode_outputs, ptd__mode_output_values, NULL,
+    load_state, load_torque_on, ptd__mode_outputs, ptd__mode_output_values, load_free,
     &ptd__friction_switch, &load_law, 0, NULL, load_params, 0, NULL, ptd__tau_and_lock
 };

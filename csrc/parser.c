@@ -1487,15 +1487,24 @@ static int do_vehicle(parser *p)
 static int do_load(parser *p)
 {
     static const param ps[] = { { "name", A_NAME, F_POS | F_REQ }, { "body", A_BODY, F_POS | F_REQ },
-                                { "c0", A_NUM, 0 }, { "c1", A_NUM, 0 }, { "c2", A_NUM, 0 } };
+                                { "c0", A_NUM, 0 }, { "c1", A_NUM, 0 }, { "c2", A_NUM, 0 }, { "drag", A_MU, 0 } };
     char name[NAME_MAX_LEN + 1];
     ptd_load_def d = ptd_default_load_def();
     ptd_id id;
     ptd_status st;
-    if (bind(p, "load", ps, 5) || get_new_name(p, B(0), name) || get_body(p, B(1), 0, &d.body) ||
+    if (bind(p, "load", ps, 6) || get_new_name(p, B(0), name) || get_body(p, B(1), 0, &d.body) ||
         (HAS(2) && get_number(p, B(2), &d.c0)) || (HAS(3) && get_number(p, B(3), &d.c1)) ||
         (HAS(4) && get_number(p, B(4), &d.c2))) {
         return -1;
+    }
+    /* the drag over speed: table(|w|:torque, ...) */
+    if (HAS(5)) {
+        const item *dt = &p->it[B(5)];
+        double *xs = NULL, *ys = NULL;
+        if (!(tok_is(p, dt->v0, "table") && p->t[dt->v0 + 1].kind == T_LP)) return expected(p, dt->v0, "table(speed:torque, ...)");
+        if (get_table(p, dt->v0, dt->v1 - 1, "speeds", &d.n_drag_points, &xs, &ys)) return -1;
+        d.drag_speeds = xs;
+        d.drag_torques = ys;
     }
     d.name = name;
     st = ptd_add_load(p->m, &d, &id);

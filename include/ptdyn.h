@@ -424,13 +424,16 @@ PTD_API ptd_vehicle_def ptd_default_vehicle_def(void);
 /** Add a vehicle; tau = road torque resisting the wheel [N*m]. */
 PTD_API ptd_status ptd_add_vehicle(ptd_model *model, const ptd_vehicle_def *def, ptd_id *out_id);
 
-/** Speed-dependent load on a body (fan, pump, drag): resisting torque tau = c0 sign(w) + c1 w + c2 w |w|; the c0 part is Coulomb friction to the ground with exact stick-slip (at rest it holds up to c0). */
+/** Speed-dependent load on a body (fan, pump, bearing drag): resisting torque tau = (c0 + D(|w|)) sign(w) + c1 w + c2 w |w| with an optional drag table D; the Coulomb part c0 + D(0) is friction to the ground with exact stick-slip (at rest it holds up to c0 + D(0)). */
 typedef struct ptd_load_def {
     const char *name;
     ptd_id body;
     double c0;                  /* constant (Coulomb) part [N*m], >= 0 */
     double c1;                  /* linear coefficient [N*m*s/rad], >= 0 */
     double c2;                  /* quadratic coefficient [N*m*s^2/rad^2], >= 0 */
+    int n_drag_points;          /* 0 (default), or the points of the drag table D over speed */
+    const double *drag_speeds;  /* speeds |w| [rad/s] of the drag table, >= 0, increasing (borrowed); linear between, held outside */
+    const double *drag_torques; /* drag torques [N*m] >= 0 at those speeds (borrowed) */
 } ptd_load_def;
 /** Default load (all coefficients 0). */
 PTD_API ptd_load_def ptd_default_load_def(void);

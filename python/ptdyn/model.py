@@ -714,13 +714,24 @@ class Model(object):
             rolling_resistance=rolling_resistance, air_density=air_density, drag_area=drag_area,
             gravity=gravity, grade=self._signal(grade))
 
-    def add_load(self, name, body, c0=None, c1=None, c2=None):
-        """Speed-dependent load on a body (fan, pump, drag): resisting torque
-        tau = c0 sign(w) + c1 w + c2 w |w| [N*m], coefficients >= 0 (default 0); the c0 part
-        is Coulomb friction to the ground with exact stick-slip (at rest it holds up to c0), so
-        the load has modes.  Torque = torque resisting the body [N*m]."""
-        return self._add_element(lib.ptd_add_load, "ptd_load_def", lib.ptd_default_load_def(),
-                                 name, body=self._body_id(body), c0=c0, c1=c1, c2=c2)
+    def add_load(self, name, body, c0=None, c1=None, c2=None, drag=None):
+        """Speed-dependent load on a body (fan, pump, bearing drag): resisting torque
+        tau = (c0 + D(|w|)) sign(w) + c1 w + c2 w |w| [N*m], coefficients >= 0 (default 0);
+        ``drag`` an optional table D over speed, ``(speeds [rad/s] >= 0 increasing,
+        torques [N*m] >= 0)``, linear between its points and held outside.  The part at zero
+        speed, c0 + D(0), is Coulomb friction to the ground with exact stick-slip (at rest it
+        holds up to that), so the load has modes.  Torque = torque resisting the body [N*m]."""
+        keep = []
+        fields = dict(body=self._body_id(body), c0=c0, c1=c1, c2=c2)
+        if drag is not None:
+            speeds, torques = drag
+            sp, n = as_doubles(speeds, keep)
+            tp, n2 = as_doubles(torques, keep)
+            if n != n2:
+                raise ValueError("drag: %d speeds but %d torques" % (n, n2))
+            fields.update(n_drag_points=n, drag_speeds=sp, drag_torques=tp)
+        d = self._def("ptd_load_def", lib.ptd_default_load_def(), keep, name, **fields)
+        return self._element(self._add(lib.ptd_add_load, d))
 
     def add_speed_torque(self, name, body, law, tau_nominal, w_nominal, torque_direction=True):
         """Speed-dependent torque source (Modelica Linear/QuadraticSpeedDependentTorque): the

@@ -145,6 +145,76 @@ static void bad_values_and_the_file_keyword(void **state)
     assert_non_null(strstr(msg, "c2 = -1"));
 }
 
+/* A bearing drag over speed: D = table(0:0.5, 100:2.5) (0.5 + 0.02 |w| up to 100 rad/s, held
+ * beyond) with c0 = 0.1.  From w0 = 150: torque c0 + 2.5 constant until w = 100 at
+ * t1 = J 50 / 2.6; then J w' = -(a + b w), a = 0.6, b = 0.02: w = (100 + a/b) e^{-b (t - t1)/J} - a/b,
+ * stopping at t1 + (J/b) ln((100 + a/b)/(a/b)) and held (the Coulomb part c0 + D(0) = 0.6).  The
+ * file keyword gives the same model; bad tables are refused with the element and the value. */
+static void drag_table_over_speed(void **state)
+{
+    const double J = 0.3, w0 = 150.0, a = 0.6, b = 0.02;
+    const double t1 = J * 50.0 / 2.6, t_stop = t1 + (J / b) * log((100.0 + a / b) / (a / b));
+    const double xs[2] = { 0.0, 100.0 }, ys[2] = { 0.5, 2.5 };
+    ptd_model *m = new_model(1e-4), *f = NULL;
+    ptd_id rotor = body(m, "rotor", J, w0), load;
+    ptd_load_def d = ptd_default_load_def();
+    ptd_body_state bs;
+    ptd_element_state es;
+    ptd_event ev;
+    char msg[512];
+    double t = t1 + 2.0, want;
+    (void)state;
+    d.name = "bearing";
+    d.body = rotor;
+    d.c0 = 0.1;
+    d.n_drag_points = 2;
+    d.drag_speeds = xs;
+    d.drag_torques = ys;
+    OK(m, ptd_add_load(m, &d, &load));
+    OK(m, ptd_model_finalize(m));
+    OK(m, ptd_model_advance(m, 0.5 * t1));
+    OK(m, ptd_body_get_state(m, 1, &bs));
+    assert_true(rel_err(bs.speed, w0 - 2.6 * 0.5 * t1 / J) < 1e-12);   /* held beyond the table */
+    OK(m, ptd_model_advance(m, t));
+    OK(m, ptd_body_get_state(m, 1, &bs));
+    want = (100.0 + a / b) * exp(-b * (t - t1) / J) - a / b;
+    if (rel_err(bs.speed, want) >= 1e-9) print_error("w = %.15g, want %.15g\n", bs.speed, want);
+    assert_true(rel_err(bs.speed, want) < 1e-9);
+    OK(m, ptd_model_advance(m, t_stop + 1.0));
+    assert_non_null(last_event_of(m, load, &ev, 0));
+    assert_int_equal(ev.to, PTD_MODE_STUCK);
+    assert_true(fabs(ev.time - t_stop) < 1e-8);
+    OK(m, ptd_body_get_state(m, 1, &bs));
+    OK(m, ptd_element_get_state(m, load, &es));
+    assert_true(bs.speed == 0.0);
+    assert_true(rel_err(es.capacity, 0.6) < 1e-15);
+    assert_true(fabs(es.energy - 0.5 * J * w0 * w0) < 1e-9 * 0.5 * J * w0 * w0);
+    ptd_model_destroy(m);
+
+    assert_int_equal(ptd_model_load_string("body rotor inertia=0.3 speed=150\nload bearing rotor c0=0.1 drag=table(0:0.5, 100:2.5)\n",
+                                           "t", NULL, &f, msg, (int)sizeof msg), PTD_OK);
+    OK(f, ptd_model_finalize(f));
+    OK(f, ptd_model_advance(f, t));
+    OK(f, ptd_body_get_state(f, 1, &bs));
+    assert_true(rel_err(bs.speed, want) < 1e-9);
+    ptd_model_destroy(f);
+
+    m = new_model(1e-4);
+    rotor = body(m, "rotor", J, w0);
+    d.body = rotor;
+    {
+        const double bad_x[2] = { -1.0, 100.0 }, bad_y[2] = { 0.5, -2.0 };
+        d.drag_speeds = bad_x;
+        assert_int_equal(ptd_add_load(m, &d, &load), PTD_ERR_VALUE);
+        assert_non_null(strstr(ptd_model_last_error(m), "load 'bearing': drag table speed 1 = -1 rad/s must be >= 0"));
+        d.drag_speeds = xs;
+        d.drag_torques = bad_y;
+        assert_int_equal(ptd_add_load(m, &d, &load), PTD_ERR_VALUE);
+        assert_non_null(strstr(ptd_model_last_error(m), "load 'bearing': drag table torque 2 = -2 N*m must be finite and >= 0"));
+    }
+    ptd_model_destroy(m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -152,6 +222,7 @@ int main(void)
         cmocka_unit_test(quadratic_decay_both_directions),
         cmocka_unit_test(coulomb_stop_hold_and_breakaway),
         cmocka_unit_test(bad_values_and_the_file_keyword),
+        cmocka_unit_test(drag_table_over_speed),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -191,3 +191,25 @@ def test_hydraulic_and_force_together_refused():
         m.add_brake("br", b, force=100.0, pressure=1e5, piston_area=1e-3)
     with pytest.raises(PtdError, match="br2"):
         m.add_brake("br2", b, pressure=1e5, piston_area=-1e-3)
+
+
+def test_load_drag_table_over_speed():
+    """add_load(drag=(speeds, torques)): the closed form of tests/c/test_load.c from Python (a
+    bearing drag 0.5 + 0.02 |w| up to 100 rad/s, held beyond, c0 = 0.1), and the file keyword."""
+    import math
+    J, a, b = 0.3, 0.6, 0.02
+    t1 = J * 50.0 / 2.6
+    want = (100.0 + a / b) * math.exp(-b * (8.0 - t1) / J) - a / b
+    m = ptdyn.Model(max_step=1e-4)
+    r = m.add_body("rotor", J, speed=150.0)
+    m.add_load("bearing", r, c0=0.1, drag=([0.0, 100.0], [0.5, 2.5]))
+    m.finalize()
+    m.advance(8.0)
+    assert m.body_state("rotor").speed == pytest.approx(want, rel=1e-9)
+    with ptdyn.Model.loads("body rotor inertia=0.3 speed=150\nload bearing rotor c0=0.1 drag=table(0:0.5, 100:2.5)\n",
+                           max_step=1e-4) as f:
+        f.finalize()
+        f.advance(8.0)
+        assert f.body_state("rotor").speed == m.body_state("rotor").speed
+    with pytest.raises(ValueError):
+        ptdyn.Model().add_load("x", ptdyn.GROUND, drag=([0.0, 1.0], [1.0]))
