@@ -13,6 +13,7 @@
 #include "ptdyn.h"
 
 #define SHIFT_WINDOW_AFTER 0.3 /* [s] after the lock-up: the end of the window for the extremes */
+#define SHIFT_HOLE_AFTER 0.1   /* [s] after the end of the torque phase: the end of the torque hole's window */
 
 /* C89 has no NAN; inf - inf is one (volatile: not folded under any floating-point mode) */
 static double not_a_number(void)
@@ -29,21 +30,43 @@ static int friction_kind(const ptd_element_kind *kinds, int n_kinds, ptd_id e)
 static void window_figures(ptd_shift_figures *f, const double *t, const double *accel, const double *torque,
                            long n_rows)
 {
-    double amax = -HUGE_VAL, amin = HUGE_VAL, tqmin = HUGE_VAL, t_tqmin = 0.0;
-    long i, iref = 0, cnt = 0;
+    double amax = -HUGE_VAL, amin = HUGE_VAL, tqmin = HUGE_VAL, t_tqmin = 0.0, tqmax = -HUGE_VAL, t_tqmax = 0.0;
+    double hole = HUGE_VAL, t_hole = 0.0, jpeak = 0.0, t_jpeak = 0.0, t_h1;
+    long i, iref = 0, cnt = 0, n_hole = 0, n_jerk = 0;
     double t_end_run = n_rows > 0 ? t[n_rows - 1] : 0.0;
     double t_w1 = f->t_lock == f->t_lock ? f->t_lock + SHIFT_WINDOW_AFTER : t_end_run;
     if (t_w1 > t_end_run) t_w1 = t_end_run;
     f->t_window_end = t_w1;
+    t_h1 = f->t_release + SHIFT_HOLE_AFTER; /* NaN without a release: no hole */
     for (i = 0; i < n_rows; i++) {
         if (t[i] < f->t_start) iref = i;
         if (t[i] >= f->t_start && t[i] <= t_w1) {
             cnt++;
             if (accel[i] > amax) amax = accel[i];
             if (accel[i] < amin) amin = accel[i];
+            if (n_rows > 1) {
+                /* central differences, one-sided at the ends of the run */
+                long lo = i > 0 ? i - 1 : i, hi = i + 1 < n_rows ? i + 1 : i;
+                double jerk = (accel[hi] - accel[lo]) / (t[hi] - t[lo]);
+                if (n_jerk++ == 0 || fabs(jerk) > fabs(jpeak)) {
+                    jpeak = jerk;
+                    t_jpeak = t[i];
+                }
+            }
             if (torque && torque[i] < tqmin) {
                 tqmin = torque[i];
                 t_tqmin = t[i];
+            }
+            if (torque && torque[i] > tqmax) {
+                tqmax = torque[i];
+                t_tqmax = t[i];
+            }
+            if (torque && t[i] <= t_h1) {
+                n_hole++;
+                if (torque[i] < hole) {
+                    hole = torque[i];
+                    t_hole = t[i];
+                }
             }
         }
     }
@@ -52,7 +75,17 @@ static void window_figures(ptd_shift_figures *f, const double *t, const double *
     f->accel_min = amin;
     f->accel_max = amax;
     f->accel_peak = fabs(amax) >= fabs(amin) ? amax : amin;
+    if (n_jerk > 0) {
+        f->jerk_peak = jpeak;
+        f->t_jerk_peak = t_jpeak;
+    }
     if (!torque) return;
+    f->torque_peak = tqmax;
+    f->t_torque_peak = t_tqmax;
+    if (n_hole > 0) {
+        f->torque_hole = torque[iref] - hole;
+        f->t_torque_hole = t_hole;
+    }
     f->torque_before = torque[iref];
     f->t_torque_before = t[iref];
     f->torque_min = tqmin;
@@ -113,6 +146,7 @@ ptd_status ptd_find_shifts(const ptd_element_kind *kinds, int n_kinds, const ptd
         f.n_window_rows = 0;
         f.accel_min = f.accel_max = f.accel_peak = nan;
         f.torque_before = f.t_torque_before = f.torque_min = f.t_torque_min = f.torque_dip = nan;
+        f.torque_peak = f.t_torque_peak = f.torque_hole = f.t_torque_hole = f.jerk_peak = f.t_jerk_peak = nan;
         if (n_rows > 0) window_figures(&f, t, accel, torque, n_rows);
         if (count < max_shifts) out[count] = f;
         count++;

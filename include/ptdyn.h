@@ -623,6 +623,12 @@ typedef struct ptd_shift_figures {
     double torque_min;          /* minimum output torque in the window [N*m] */
     double t_torque_min;        /* its time [s] */
     double torque_dip;          /* 100 (torque_before - torque_min) / |torque_before| [%] */
+    double torque_peak;         /* maximum output torque in the window [N*m] */
+    double t_torque_peak;       /* its time [s] */
+    double torque_hole;         /* torque_before - the minimum output torque from t_start to t_release + 0.1 s: the hole of the handover [N*m] */
+    double t_torque_hole;       /* the time of that minimum [s] */
+    double jerk_peak;           /* the largest |d accel / dt| in the window, signed (central differences on the rows; [rad/s^3] for a body's acceleration, [m/s^3] for a vehicle's) */
+    double t_jerk_peak;         /* its time [s] */
 } ptd_shift_figures;
 /** Find every shift in an event log (events[0..n_events), e.g. from ptd_model_get_event) with the output series t, accel (output body) and torque (NULL: none) of n_rows rows; kinds[e-1] the kind of element e; writes up to max_shifts records (caller-owned) and the number found to *out_count. */
 PTD_API ptd_status ptd_find_shifts(const ptd_element_kind *kinds, int n_kinds, const ptd_event *events, long n_events,

@@ -451,6 +451,9 @@ static void print_summary(run *r, const char *out_torque_spec)
                 printf("  output acceleration (%s): peak %.6g rad/s^2, peak-to-peak %.6g rad/s^2 (min %.6g, max %.6g)\n",
                        ptd_body_name(r->m, r->out_body), f->accel_peak, f->accel_max - f->accel_min, f->accel_min,
                        f->accel_max);
+                if (f->jerk_peak == f->jerk_peak)
+                    printf("  output jerk (%s): peak %.6g rad/s^3 at t = %.6f s\n", ptd_body_name(r->m, r->out_body), f->jerk_peak,
+                           f->t_jerk_peak);
                 if (r->n_out_terms > 0) {
                     printf("  output torque: %.6g N m before the shift (t = %.6f s), minimum %.6g N m at t = %.6f s",
                            f->torque_before, f->t_torque_before, f->torque_min, f->t_torque_min);
@@ -459,6 +462,12 @@ static void print_summary(run *r, const char *out_torque_spec)
                     } else {
                         printf(", dip n/a (zero torque before the shift)\n");
                     }
+                    printf("  output torque: peak %.6g N m at t = %.6f s", f->torque_peak, f->t_torque_peak);
+                    if (f->torque_hole == f->torque_hole)
+                        printf(", hole %.6g N m (minimum %.6g N m at t = %.6f s, to 0.1 s after the torque phase)\n", f->torque_hole,
+                               f->torque_before - f->torque_hole, f->t_torque_hole);
+                    else
+                        printf(", hole n/a (no torque phase end)\n");
                 } else {
                     printf("  output torque: n/a (no 'option output_torque' in the model)\n");
                 }

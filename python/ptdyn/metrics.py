@@ -3,9 +3,10 @@
 A small, documented set of numbers that say how good a shift is, computed from a ``Result``
 (the output rows and the event log) and the Model that made it (for the clutch energy and the
 rolling radius).  They follow the rules of ``ptdyn simulate --summary`` and of the shift plot
-(``ptdyn.plot.shift_phases``, the torque dip of ``ptdyn.plot``), but they are Python, with
-figures the C shift analysis (``Result.shifts``, ``ptd_find_shifts``, the command line's
-summary) does not have: jerk of the vehicle, torque hole and peak, the on-coming clutch energy.
+(``ptdyn.plot.shift_phases``, the torque dip of ``ptdyn.plot``); the torque peak and hole and
+the jerk are the C shift analysis's (``ptd_find_shifts``, behind ``Result.shifts`` and the
+command line's summary), run on the vehicle's linear acceleration; the clutch energy is the
+on-coming element's energy.
 
 ``shift_metrics(result, model)`` returns a dict (NaN where a quantity is not defined, e.g. no
 shift in the log):
@@ -112,28 +113,25 @@ def shift_metrics(result, model=None):
     i1 = int(np.searchsorted(t, t_w1, "right"))
     tq = output_torque(result)
     if tq is not None and i1 > i0:
-        out["torque_peak"] = float(np.max(tq[i0:i1]))
         before = tq[i0 - 1] if i0 > 0 else 0.0          # the summary's rule (plot._torque_dip)
         if before != 0:
             tmin = float(np.min(tq[i0:i1]))
             out.update(torque_before=float(before), torque_min=tmin,
                        torque_dip=float(before) - tmin,
                        torque_dip_pct=float(100.0 * (before - tmin) / abs(before)))
-            if ph["release"] is not None:
-                h1 = int(np.searchsorted(t, ph["release"] + HOLE_AFTER, "right"))
-                if h1 > i0:
-                    out["torque_hole"] = float(before) - float(np.min(tq[i0:h1]))
+    # the torque peak and hole and the peak jerk: the C shift analysis (ptd_find_shifts, the
+    # figures of `ptdyn simulate --summary`), on the vehicle's linear acceleration
     acc, _ = _vehicle_acceleration(result, model)
-    if acc is not None and n > 2 and i1 > i0:
-        # central differences (a[i+1] - a[i-1]) / (t[i+1] - t[i-1]) on the window's rows,
-        # one-sided at the ends of the run
-        j0, j1 = max(i0 - 1, 0), min(i1 + 1, n)
-        a, tt = acc[j0:j1], t[j0:j1]
-        jerk = np.empty(j1 - j0)
-        jerk[1:-1] = (a[2:] - a[:-2]) / (tt[2:] - tt[:-2])
-        jerk[0] = (a[1] - a[0]) / (tt[1] - tt[0])
-        jerk[-1] = (a[-1] - a[-2]) / (tt[-1] - tt[-2])
-        out["peak_jerk"] = float(np.max(np.abs(jerk[i0 - j0:i1 - j0])))
+    if result.element_kinds is not None and n > 2 and i1 > i0:
+        recs = result.shift_records(accel=acc)
+        f = next((r for r in recs if r["t_start"] == ph["start"]), None)
+        if f is not None:
+            if tq is not None:
+                out["torque_peak"] = f["torque_peak"]
+                if out["torque_before"] == out["torque_before"]:
+                    out["torque_hole"] = f["torque_hole"]
+            if acc is not None:
+                out["peak_jerk"] = abs(f["jerk_peak"])
     if model is not None:
         out["clutch_energy"] = float(model.element_state(ph["element"]).energy)
     return out

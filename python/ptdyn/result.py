@@ -185,7 +185,7 @@ class Result(object):
 
     # -------------------------------------------------------------- shifts
 
-    def shift_records(self):
+    def shift_records(self, accel=None):
         """Every shift of the run as a list of dicts, found by the C analysis behind
         ``ptdyn simulate --summary`` (``ptd_find_shifts``; its rules in docs/model-format.md):
         the output body is the model file's ``option output_body`` (else the last body), the
@@ -194,7 +194,12 @@ class Result(object):
         None when not found), ``t_start``, ``t_release``, ``t_lock``, ``torque_phase``,
         ``inertia_phase``, ``t_window_end`` [s]; ``window_rows``; ``accel_peak``, ``accel_min``,
         ``accel_max``, ``accel_p2p`` [rad/s^2]; ``torque_before``, ``t_torque_before`` [N*m, s],
-        ``torque_min``, ``t_torque_min`` [N*m, s], ``torque_dip`` [%].  NaN where undefined."""
+        ``torque_min``, ``t_torque_min`` [N*m, s], ``torque_dip`` [%]; ``torque_peak``,
+        ``t_torque_peak`` [N*m, s]; ``torque_hole`` (torque_before - the minimum up to 0.1 s after
+        the torque phase), ``t_torque_hole`` [N*m, s]; ``jerk_peak`` (the largest |d accel/dt|
+        in the window, signed, central differences on the rows), ``t_jerk_peak`` [rad/s^3, s].
+        ``accel``: the acceleration series to analyse instead of the output body's (e.g. a
+        vehicle's linear acceleration [m/s^2]: the jerk is then in m/s^3).  NaN where undefined."""
         from ._ffi import ffi, lib
         from .metrics import output_torque
         if self.element_kinds is None:
@@ -214,7 +219,9 @@ class Result(object):
             events[i].to = int(e.to_mode)
         body = self.host_options.get("output_body") or self.body_names[-1]
         t = np.ascontiguousarray(self.t, dtype=np.float64)
-        accel = np.ascontiguousarray(self[body + ".a"], dtype=np.float64)
+        accel = np.ascontiguousarray(self[body + ".a"] if accel is None else accel, dtype=np.float64)
+        if accel.shape != t.shape:
+            raise ValueError("shift_records: accel has %d values, the result %d rows" % (accel.size, t.size))
         tq = output_torque(self)
         tq = None if tq is None else np.ascontiguousarray(tq, dtype=np.float64)
         out = ffi.new("ptd_shift_figures[]", max(nev, 1))
@@ -240,6 +247,9 @@ class Result(object):
                 "torque_before": f.torque_before, "t_torque_before": f.t_torque_before,
                 "torque_min": f.torque_min, "t_torque_min": f.t_torque_min,
                 "torque_dip": f.torque_dip,
+                "torque_peak": f.torque_peak, "t_torque_peak": f.t_torque_peak,
+                "torque_hole": f.torque_hole, "t_torque_hole": f.t_torque_hole,
+                "jerk_peak": f.jerk_peak, "t_jerk_peak": f.t_jerk_peak,
             })
         return rows
 
@@ -256,7 +266,8 @@ class Result(object):
         cols = ["oncoming", "released", "t_start", "t_release", "t_lock", "torque_phase",
                 "inertia_phase", "t_window_end", "window_rows", "accel_peak", "accel_min",
                 "accel_max", "accel_p2p", "torque_before", "t_torque_before", "torque_min",
-                "t_torque_min", "torque_dip"]
+                "t_torque_min", "torque_dip", "torque_peak", "t_torque_peak", "torque_hole",
+                "t_torque_hole", "jerk_peak", "t_jerk_peak"]
         return pd.DataFrame(rows, columns=cols,
                             index=pd.RangeIndex(1, len(rows) + 1, name="shift"))
 

@@ -44,9 +44,17 @@ static void one_upshift(void **state)
     assert_true(f[0].torque_before == 100.0 && f[0].t_torque_before == t[4]);
     assert_true(f[0].torque_min == 40.0 && f[0].t_torque_min == t[8]);
     assert_true(fabs(f[0].torque_dip - 60.0) < 1e-12);
+    /* jerk: central differences over the window rows 5 .. 11; the largest, (a[9] - a[7]) / 0.2 =
+     * 250 at row 8 (row 6: -155, row 10: -95) */
+    assert_true(fabs(f[0].jerk_peak - 250.0) < 1e-9 && f[0].t_jerk_peak == t[8]);
+    /* torque peak: 100 (first at the start row); hole: the minimum up to t_release + 0.1 s holds
+     * rows 5, 6 only (the 40 N m of row 8 is later), so no hole */
+    assert_true(f[0].torque_peak == 100.0 && f[0].t_torque_peak == t[5]);
+    assert_true(f[0].torque_hole == 0.0 && f[0].t_torque_hole == t[5]);
     /* no torque series: its figures are NaN, the rest unchanged */
     OK(NULL, ptd_find_shifts(kinds, 4, log, 3, t, a, NULL, 21, f, 2, &n));
     assert_true(isnan(f[0].torque_dip) && isnan(f[0].torque_min) && f[0].accel_min == -30.0);
+    assert_true(isnan(f[0].torque_hole) && isnan(f[0].torque_peak) && fabs(f[0].jerk_peak - 250.0) < 1e-9);
 }
 
 static void two_shifts_and_missing_phases(void **state)

@@ -67,6 +67,13 @@ def cli_summary(path, t_end, dt):
         if m:
             (s["torque_before"], s["t_torque_before"], s["torque_min"], s["t_torque_min"],
              s["torque_dip"]) = map(_num, m.groups())
+        m = re.search(r"output jerk \(\S+\): peak " + NUM + r" rad/s\^3 at t = " + NUM + r" s", block)
+        if m:
+            s["jerk_peak"], s["t_jerk_peak"] = map(float, m.groups())
+        m = re.search(r"output torque: peak " + NUM + r" N m at t = " + NUM + r" s, hole " + NUM +
+                      r" N m \(minimum \S+ N m at t = " + NUM + r" s", block)
+        if m:
+            s["torque_peak"], s["t_torque_peak"], s["torque_hole"], s["t_torque_hole"] = map(float, m.groups())
         shifts.append(s)
     return shifts
 
@@ -94,6 +101,8 @@ def test_shifts_equal_the_cli_summary(model_path):
                 # printed with %.6f (times) or %.6g (values): half a unit of the last digit
                 assert have == pytest.approx(want, rel=5e-6, abs=5e-7), key
     if expected:
+        if model_path.name == "at4_shift12.ptd":              # the new figures were compared
+            assert "jerk_peak" in expected[0] and "torque_hole" in expected[0]
         df = res.shifts
         assert list(df.index) == list(range(1, len(expected) + 1))
         assert df["oncoming"].tolist() == [e["oncoming"] for e in expected]
