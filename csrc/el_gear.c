@@ -20,7 +20,8 @@ static const ptd__class lossy_gear_class;
 typedef struct gear_data {
     double ratio;   /* w_input / w_output */
     int teeth_input, teeth_output, internal; /* as given (0: the ratio was given) */
-    double eff, eff_b; /* mesh efficiency input driving / output driving (1: lossless) */
+    double eff, eff_b; /* mesh efficiency input driving / output driving (1: lossless); with a table its value at rest */
+    ptd__table eff_table[2]; /* efficiencies over |w_input| (n == 0: constant), forward / backward */
 } gear_data;
 
 #define GEAR(el) ((gear_data *)(el)->data)
@@ -61,7 +62,8 @@ ptd_status ptd_add_gear(ptd_model *m, const ptd_gear_def *def, ptd_id *out_id)
     {
         /* (a bad efficiency_backward takes the lossy class: its checks below name it) */
         int lossy = (def->efficiency > 0.0 && def->efficiency < 1.0) ||
-                    (def->efficiency_backward != 0.0 && !(def->efficiency_backward >= 1.0));
+                    (def->efficiency_backward != 0.0 && !(def->efficiency_backward >= 1.0)) ||
+                    def->n_efficiency_points != 0 || def->n_efficiency_backward_points != 0;
         st = ptd__new_element(m, lossy ? &lossy_gear_class : &ptd__gear_class, def->name, &el);
     }
     if (st) return st;
@@ -81,6 +83,27 @@ ptd_status ptd_add_gear(ptd_model *m, const ptd_gear_def *def, ptd_id *out_id)
         st = ptd__fail(m, PTD_ERR_VALUE,
                        "gear '%s': efficiency_backward = %g must be finite and at most 1 (0: as efficiency; below 0: self-locking)",
                        el->name, def->efficiency_backward);
+    /* efficiencies over speed: the matrix holds their values at rest, the solver the rest */
+    if (!st && (def->n_efficiency_points != 0 || def->n_efficiency_backward_points != 0)) {
+        char owner[160];
+        gear_data *g = GEAR(el);
+        ptd__owner(owner, el);
+        if (def->n_efficiency_points != 0)
+            st = ptd__loss_table(m, owner, "efficiency", def->n_efficiency_points, def->efficiency_speeds, def->efficiency_values, 0,
+                                 &g->eff_table[0]);
+        if (!st && def->n_efficiency_backward_points != 0)
+            st = ptd__loss_table(m, owner, "efficiency_backward", def->n_efficiency_backward_points, def->efficiency_backward_speeds,
+                                 def->efficiency_backward_values, 1, &g->eff_table[1]);
+        else if (!st && def->efficiency_backward == 0.0)
+            /* no backward value: the forward table */
+            st = ptd__loss_table(m, owner, "efficiency", def->n_efficiency_points, def->efficiency_speeds, def->efficiency_values, 0,
+                                 &g->eff_table[1]);
+        if (!st && g->eff_table[0].n > 0) g->eff = ptd__table_value(&g->eff_table[0], 0.0);
+        if (!st && g->eff_table[1].n > 0) g->eff_b = ptd__table_value(&g->eff_table[1], 0.0);
+        if (!st && g->eff_b == 0.0)
+            st = ptd__fail(m, PTD_ERR_VALUE, "%s: efficiency_backward at rest is 0 (a table through 0 must not start there)", owner);
+        el->eta_tabled = 1;
+    }
     if (el->cls == &lossy_gear_class) el->user_initial_mode = el->mode = PTD_MODE_AUTO;
     return ptd__finish_element(m, st, out_id);
 }
@@ -166,6 +189,11 @@ static void force_sets(const gear_data *g, ptd__row *row)
     row->force[0][1] = -g->ratio * g->eff;
     row->force[1][0] = g->eff_b;
     row->force[1][1] = -g->ratio;
+    /* d/d eta, d/d eta_b (an efficiency over speed) */
+    row->dforce[0][0] = 0.0;
+    row->dforce[0][1] = -g->ratio;
+    row->dforce[1][0] = 1.0;
+    row->dforce[1][1] = 0.0;
 }
 
 static int lossy_rows(const ptd__element *el, ptd__row *rows)
@@ -184,7 +212,28 @@ static void gear_rest_row(const ptd__element *el, ptd__row *row)
     force_sets(CGEAR(el), row);
     row->force[0][0] = row->force[1][0];
     row->force[0][1] = row->force[1][1];
+    row->dforce[0][0] = row->dforce[1][0];
+    row->dforce[0][1] = row->dforce[1][1];
 }
+
+/* eta(|w_input|) of set s less the value at rest the matrix holds */
+static double gear_eta_delta(const ptd__element *el, const double *w, int set)
+{
+    const gear_data *g = CGEAR(el);
+    const ptd__table *t = &g->eff_table[set];
+    if (t->n == 0) return 0.0;
+    return ptd__table_value(t, fabs(w[el->a])) - (set ? g->eff_b : g->eff);
+}
+
+static void lossy_gear_free(ptd_model *m, ptd__element *el)
+{
+    ptd__table_free(m, &GEAR(el)->eff_table[0]);
+    ptd__table_free(m, &GEAR(el)->eff_table[1]);
+}
+
+/* a table replaces the constant: its keys are not parameters then */
+static int eff_constant(const ptd__element *el) { return CGEAR(el)->eff_table[0].n == 0; }
+static int eff_b_constant(const ptd__element *el) { return CGEAR(el)->eff_table[1].n == 0; }
 
 static double gear_flow_speed(const ptd__element *el, const double *w)
 {
@@ -193,7 +242,7 @@ static double gear_flow_speed(const ptd__element *el, const double *w)
 
 static const ptd__switch_ops lossy_switch = {
     ptd__loss_initial, ptd__loss_guards, ptd__loss_after_crossing, NULL, ptd__loss_overload, ptd__loss_engage, ptd_mode_string,
-    ptd__loss_share, 1, PTD_MODE_OUTPUT_DRIVES, gear_flow_speed, gear_rest_row, ptd__loss_rest_guards
+    ptd__loss_share, 1, PTD_MODE_OUTPUT_DRIVES, gear_flow_speed, gear_rest_row, ptd__loss_rest_guards, gear_eta_delta
 };
 
 /* the efficiencies enter the matrix (the force coefficients) */
@@ -221,14 +270,14 @@ static const ptd__param lossy_params[] = {
     { "teeth_input", PTD_PARAM_MATRIX | PTD__PARAM_ROWS, get_teeth_input, set_teeth_input, -1, NULL },
     { "teeth_output", PTD_PARAM_MATRIX | PTD__PARAM_ROWS, get_teeth_output, set_teeth_output, -1, NULL },
     { "internal", PTD_PARAM_MATRIX | PTD__PARAM_ROWS, get_internal, set_internal, -1, NULL },
-    { "efficiency", PTD_PARAM_TUNABLE | PTD_PARAM_MATRIX | PTD__PARAM_ROWS, get_eff, set_eff, -1, NULL },
-    { "efficiency_backward", PTD_PARAM_TUNABLE | PTD_PARAM_MATRIX | PTD__PARAM_ROWS, get_eff_b, set_eff_b, -1, NULL },
+    { "efficiency", PTD_PARAM_TUNABLE | PTD_PARAM_MATRIX | PTD__PARAM_ROWS, get_eff, set_eff, -1, eff_constant },
+    { "efficiency_backward", PTD_PARAM_TUNABLE | PTD_PARAM_MATRIX | PTD__PARAM_ROWS, get_eff_b, set_eff_b, -1, eff_b_constant },
     { NULL, 0, NULL, NULL, -1, NULL }
 };
 
 static const ptd__class lossy_gear_class = {
     PTD_GEAR, "gear", sizeof(gear_data),
     lossy_rows, NULL, ptd__one_state, NULL, NULL, 0, NULL,
-    ptd__loss_state, NULL, ptd__loss_outputs, ptd__loss_output_values, NULL, &lossy_switch, NULL, 0, NULL, lossy_params, 0,
+    ptd__loss_state, NULL, ptd__loss_outputs, ptd__loss_output_values, lossy_gear_free, &lossy_switch, NULL, 0, NULL, lossy_params, 0,
     ptd__loss_after_solve, NULL
 };

@@ -2,6 +2,7 @@
  * massless planets; or, with a planet body, its sun-mesh and ring-mesh rows (pitch-line speeds), whose
  * lambdas are tooth forces per tooth.  The reported torque is the one the sun delivers into the set. */
 #include <string.h>
+#include <math.h>
 #include "internal.h"
 
 extern const ptd__class ptd__planetary_class;
@@ -10,7 +11,8 @@ static const ptd__class lossy_planetary_class;
 typedef struct planetary_data {
     int carrier, planet;        /* 0-based bodies (planet -1: massless planets); sun = a, ring = b */
     double teeth_sun, teeth_ring;
-    double eff;                 /* basic mesh efficiency eta0 (1: lossless) */
+    double eff;                 /* basic mesh efficiency eta0 (1: lossless); with a table its value at rest */
+    ptd__table eff_table;       /* eta0 over |w_sun - w_carrier| (n == 0: constant) */
 } planetary_data;
 
 #define PLANETARY(el) ((planetary_data *)(el)->data)
@@ -42,7 +44,8 @@ ptd_status ptd_add_planetary(ptd_model *m, const ptd_planetary_def *def, ptd_id 
     if (!m) return PTD_ERR_ARGUMENT;
     if (!def || !out_id) return ptd__fail(m, PTD_ERR_ARGUMENT, "ptd_add_planetary: def and out_id must not be NULL");
     *out_id = 0;
-    st = ptd__new_element(m, def->efficiency > 0.0 && def->efficiency < 1.0 ? &lossy_planetary_class : &ptd__planetary_class,
+    st = ptd__new_element(m, (def->efficiency > 0.0 && def->efficiency < 1.0) || def->n_efficiency_points != 0 ? &lossy_planetary_class
+                                                                                                                : &ptd__planetary_class,
                           def->name, &el);
     if (st) return st;
     p = PLANETARY(el);
@@ -59,7 +62,15 @@ ptd_status ptd_add_planetary(ptd_model *m, const ptd_planetary_def *def, ptd_id 
     if (!st) st = check_teeth(m, el, def->teeth_sun, def->teeth_ring, p->planet >= 0);
     if (!st && !(p->eff > 0.0 && p->eff <= 1.0))
         st = ptd__fail(m, PTD_ERR_VALUE, "planetary '%s': efficiency = %g must be in (0, 1] (0: lossless)", el->name, def->efficiency);
-    if (!st && p->eff < 1.0 && p->planet >= 0)
+    if (!st && def->n_efficiency_points != 0) {
+        char owner[160];
+        ptd__owner(owner, el);
+        st = ptd__loss_table(m, owner, "efficiency", def->n_efficiency_points, def->efficiency_speeds, def->efficiency_values, 0,
+                             &p->eff_table);
+        if (!st) p->eff = ptd__table_value(&p->eff_table, 0.0);
+        el->eta_tabled = 1;
+    }
+    if (!st && (p->eff < 1.0 || el->eta_tabled) && p->planet >= 0)
         st = ptd__fail(m, PTD_ERR_VALUE, "planetary '%s': a mesh efficiency needs massless planets (no planet body)", el->name);
     p->teeth_ring = (double)def->teeth_ring;
     p->teeth_sun = (double)def->teeth_sun;
@@ -150,6 +161,13 @@ static void planetary_force_sets(const planetary_data *p, ptd__row *row)
     row->force[1][0] = p->eff;
     row->force[1][1] = kk;
     row->force[1][2] = -(p->eff + kk);
+    /* d/d eta0 (an efficiency over speed) */
+    row->dforce[0][0] = 0.0;
+    row->dforce[0][1] = kk;
+    row->dforce[0][2] = -kk;
+    row->dforce[1][0] = 1.0;
+    row->dforce[1][1] = 0.0;
+    row->dforce[1][2] = -1.0;
 }
 
 static int lossy_planetary_rows(const ptd__element *el, ptd__row *rows)
@@ -168,8 +186,27 @@ static void planetary_rest_row(const ptd__element *el, ptd__row *row)
     int k;
     set_row(row, el->a, el->b, p->carrier, 1.0, 0.0, -1.0);
     planetary_force_sets(p, row);
-    for (k = 0; k < 3; ++k) row->force[0][k] = row->force[1][k];
+    for (k = 0; k < 3; ++k) {
+        row->force[0][k] = row->force[1][k];
+        row->dforce[0][k] = row->dforce[1][k];
+    }
 }
+
+/* eta0(|w_sun - w_carrier|) less the value at rest the matrix holds (both sets follow eta0) */
+static double planetary_eta_delta(const ptd__element *el, const double *w, int set)
+{
+    const planetary_data *p = PLANETARY(el);
+    (void)set;
+    if (p->eff_table.n == 0) return 0.0;
+    return ptd__table_value(&p->eff_table, fabs(w[el->a] - w[p->carrier])) - p->eff;
+}
+
+static void lossy_planetary_free(ptd_model *m, ptd__element *el)
+{
+    ptd__table_free(m, &PLANETARY(el)->eff_table);
+}
+
+static int eff_constant(const ptd__element *el) { return PLANETARY(el)->eff_table.n == 0; }
 
 static double planetary_flow_speed(const ptd__element *el, const double *w)
 {
@@ -178,7 +215,7 @@ static double planetary_flow_speed(const ptd__element *el, const double *w)
 
 static const ptd__switch_ops lossy_planetary_switch = {
     ptd__loss_initial, ptd__loss_guards, ptd__loss_after_crossing, NULL, ptd__loss_overload, ptd__loss_engage, ptd_mode_string,
-    ptd__loss_share, 1, PTD_MODE_OUTPUT_DRIVES, planetary_flow_speed, planetary_rest_row, ptd__loss_rest_guards
+    ptd__loss_share, 1, PTD_MODE_OUTPUT_DRIVES, planetary_flow_speed, planetary_rest_row, ptd__loss_rest_guards, planetary_eta_delta
 };
 
 static double get_eff(const ptd__element *el) { return PLANETARY(el)->eff; }
@@ -193,13 +230,13 @@ static ptd_status set_eff(ptd_model *m, ptd__element *el, double v)
 static const ptd__param lossy_planetary_params[] = {
     { "teeth_sun", PTD_PARAM_MATRIX | PTD__PARAM_ROWS, get_teeth_sun, set_teeth_sun, -1, NULL },
     { "teeth_ring", PTD_PARAM_MATRIX | PTD__PARAM_ROWS, get_teeth_ring, set_teeth_ring, -1, NULL },
-    { "efficiency", PTD_PARAM_TUNABLE | PTD_PARAM_MATRIX | PTD__PARAM_ROWS, get_eff, set_eff, -1, NULL },
+    { "efficiency", PTD_PARAM_TUNABLE | PTD_PARAM_MATRIX | PTD__PARAM_ROWS, get_eff, set_eff, -1, eff_constant },
     { NULL, 0, NULL, NULL, -1, NULL }
 };
 
 static const ptd__class lossy_planetary_class = {
     PTD_PLANETARY, "planetary", sizeof(planetary_data),
     lossy_planetary_rows, NULL, ptd__one_state, NULL, NULL, 0, NULL,
-    ptd__loss_state, NULL, ptd__loss_outputs, ptd__loss_output_values, NULL, &lossy_planetary_switch, NULL, 0, NULL,
+    ptd__loss_state, NULL, ptd__loss_outputs, ptd__loss_output_values, lossy_planetary_free, &lossy_planetary_switch, NULL, 0, NULL,
     lossy_planetary_params, 0, ptd__loss_after_solve, NULL
 };

@@ -87,6 +87,9 @@ typedef struct ptd__row {
      * flow).  Equal to coef unless the element's rows() sets lossy. */
     int lossy;
     double force[2][PTD_MAX_ROW_TERMS];
+    /* d force[s] / d eta_s: how each force set changes with its efficiency (a mesh whose
+     * efficiency is a table over speed; the solver corrects the set's column by rank-one updates) */
+    double dforce[2][PTD_MAX_ROW_TERMS];
 } ptd__row;
 
 typedef struct ptd__element ptd__element;
@@ -144,6 +147,9 @@ typedef struct ptd__switch_ops {
     void (*rest_row)(const ptd__element *el, ptd__row *row);
     /* the guards of the at-rest mode, from the lambdas of the first fixed row and of the rest row */
     void (*rest_guards)(ptd_model *m, ptd__element *el, double lambda_fixed, double lambda_rest, double *g, double *thr);
+    /* an efficiency over speed (el->eta_tabled): eta of force set s at the speeds w, less the
+     * value the matrix holds (its force[s] coefficients) */
+    double (*eta_delta)(const ptd__element *el, const double *w, int set);
 } ptd__switch_ops;
 
 /* A locked one-way clutch in a redundant group is rigid: friction elements in parallel carry only
@@ -237,6 +243,7 @@ struct ptd__element {
     int state0, n_states;  /* its continuous states x[state0 .. state0 + n_states) */
     ptd_mode mode, user_initial_mode;
     ptd_mode mode_prev;    /* the mode before the last change (the consistent-mode search reads it) */
+    int eta_tabled;        /* a lossy mesh whose efficiency is a table over speed (sw->eta_delta) */
     int redundant;         /* stuck, but its row is implied by the other active rows */
     double tau;            /* torque of the last stored evaluation */
     char *param_names;     /* "<name>.<key>" of every key of cls->params, one after the other */
@@ -464,6 +471,10 @@ int ptd__loss_engage(ptd_model *m, ptd__element *el, double t, const double *x, 
 double ptd__loss_share(ptd_model *m, ptd__element *el, double t, const double *x);
 /* loss power lambda * sum force_k w_k of the first fixed row in the current mode (>= 0) */
 double ptd__loss_power(const ptd_model *m, const ptd__element *el, const double *lambda, const double *w);
+/* eta - eta_ref of force set s at the speeds w (0 unless the efficiency is a table over speed) */
+double ptd__loss_delta(const ptd__element *el, const double *w, int set);
+ptd_status ptd__loss_table(ptd_model *m, const char *owner, const char *key, int n, const double *x, const double *y, int backward,
+                           ptd__table *dst);
 void ptd__loss_rest_guards(ptd_model *m, ptd__element *el, double lam_fixed, double lam_rest, double *g, double *thr);
 void ptd__loss_after_solve(ptd_model *m, ptd__element *el, const ptd__point *p, const double *lambda);
 void ptd__loss_state(const ptd_model *m, const ptd__element *el, ptd_element_state *out);
@@ -491,8 +502,9 @@ void ptd__solver_destroy(ptd_model *m);
 ptd_status ptd__solver_select(ptd_model *m);
 /* Solve in place: rhs[0..n) forces in, accelerations out; rhs[n..) lambdas of active rows. */
 ptd_status ptd__solver_solve(ptd_model *m, double *rhs);
-/* Accelerations (and lambdas when lambda != NULL) for forces Q nonzero only on m->force_body. */
-ptd_status ptd__solver_apply(ptd_model *m, const double *Q, double *wdot, double *lambda);
+/* Accelerations (and lambdas when lambda != NULL) for forces Q nonzero only on m->force_body, at
+ * the speeds w (the efficiencies over speed of lossy meshes; NULL: at their reference values). */
+ptd_status ptd__solver_apply(ptd_model *m, const double *Q, const double *w, double *wdot, double *lambda);
 int ptd__solver_active_rows(const ptd_model *m);
 /* Analyse and factor every active set (PTD_PREFACTOR_ALL), growing the cache to hold them. */
 ptd_status ptd__solver_prefactor(ptd_model *m);

@@ -125,13 +125,22 @@ static double row_power(const ptd__row *row, const double *f, double lam, const 
     return lam * p;
 }
 
+/* eta - eta_ref of force set s at the speeds w: nonzero only for an efficiency over speed */
+double ptd__loss_delta(const ptd__element *el, const double *w, int set)
+{
+    return el->eta_tabled ? el->cls->sw->eta_delta(el, w, set) : 0.0;
+}
+
 double ptd__loss_power(const ptd_model *m, const ptd__element *el, const double *lambda, const double *w)
 {
     const ptd__row *row = &m->rows[el->row0];
-    double p = row_power(row, row->force[el->mode == PTD_MODE_OUTPUT_DRIVES], lambda[el->row0], w);
+    int set = el->mode == PTD_MODE_OUTPUT_DRIVES;
+    double p = row_power(row, row->force[set], lambda[el->row0], w);
+    if (el->eta_tabled) p += ptd__loss_delta(el, w, set) * row_power(row, row->dforce[set], lambda[el->row0], w);
     if (el->mode == PTD_MODE_AT_REST) {
         int r = m->n_fixed + el->sw;
         p += row_power(&m->rows[r], m->rows[r].force[0], lambda[r], w);
+        if (el->eta_tabled) p += ptd__loss_delta(el, w, 1) * row_power(&m->rows[r], m->rows[r].dforce[0], lambda[r], w);
     }
     return p;
 }
@@ -154,10 +163,13 @@ void ptd__loss_after_solve(ptd_model *m, ptd__element *el, const ptd__point *p, 
 void ptd__loss_state(const ptd_model *m, const ptd__element *el, ptd_element_state *out)
 {
     const ptd__row *row = &m->rows[el->row0];
-    double t = m->now.lambda[el->row0] * coef_of(row, row->force[el->mode == PTD_MODE_OUTPUT_DRIVES], el->a);
+    int set = el->mode == PTD_MODE_OUTPUT_DRIVES;
+    double t = m->now.lambda[el->row0] *
+               (coef_of(row, row->force[set], el->a) + ptd__loss_delta(el, m->w, set) * coef_of(row, row->dforce[set], el->a));
     if (el->mode == PTD_MODE_AT_REST) {
         int r = m->n_fixed + el->sw;
-        t += m->now.lambda[r] * coef_of(&m->rows[r], m->rows[r].force[0], el->a);
+        t += m->now.lambda[r] * (coef_of(&m->rows[r], m->rows[r].force[0], el->a) +
+                                 ptd__loss_delta(el, m->w, 1) * coef_of(&m->rows[r], m->rows[r].dforce[0], el->a));
     }
     out->torque = t;
     out->energy = m->x[el->state0];
@@ -177,4 +189,25 @@ void ptd__loss_output_values(const ptd_model *m, const ptd__element *el, double 
 {
     out[0] = (double)el->mode;
     out[1] = ptd__loss_power(m, el, m->now.lambda, m->w);
+}
+
+/* An efficiency table over a flow speed (a builder's): speeds >= 0 increasing, values in (0, 1]
+ * (forward) or finite and at most 1 (backward: below 0 self-locking); copied into dst. */
+ptd_status ptd__loss_table(ptd_model *m, const char *owner, const char *key, int n, const double *x, const double *y, int backward,
+                           ptd__table *dst)
+{
+    ptd_status st;
+    int i;
+    if (n < 0) return ptd__fail(m, PTD_ERR_VALUE, "%s: the %s table has %d points (>= 0)", owner, key, n);
+    st = ptd__table_copy(m, owner, key, n, x, y, dst);
+    for (i = 0; !st && i < dst->n; ++i) {
+        if (!(dst->x[i] >= 0.0))
+            st = ptd__fail(m, PTD_ERR_VALUE, "%s: %s table speed %d = %g rad/s must be >= 0 (the table is over |w|)", owner, key, i + 1,
+                           dst->x[i]);
+        else if (backward ? !(ptd__finite(dst->y[i]) && dst->y[i] <= 1.0) : !(dst->y[i] > 0.0 && dst->y[i] <= 1.0))
+            st = ptd__fail(m, PTD_ERR_VALUE, "%s: %s table value %d = %g must be %s", owner, key, i + 1, dst->y[i],
+                           backward ? "finite and at most 1" : "in (0, 1]");
+    }
+    if (st) ptd__table_free(m, dst);
+    return st;
 }

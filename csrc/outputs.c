@@ -75,14 +75,15 @@ static double torque_on(const ptd_model *m, const ptd__element *el, int b)
     int r, k;
     /* its fixed rows (with the force coefficients of its mode: a lossy gear), then its switchable row */
     int sel = el->sw >= 0 && el->cls->sw->on_fixed_rows && el->mode == el->cls->sw->mode_bit_mode;
+    double d_sel = el->eta_tabled ? ptd__loss_delta(el, m->w, sel) : 0.0, d_rest = el->eta_tabled ? ptd__loss_delta(el, m->w, 1) : 0.0;
     for (r = el->row0; r >= 0 && r < el->row0 + el->n_rows; ++r)
         for (k = 0; k < m->rows[r].n; ++k)
-            if (m->rows[r].body[k] == b) t -= m->rows[r].force[sel][k] * m->now.lambda[r];
+            if (m->rows[r].body[k] == b) t -= (m->rows[r].force[sel][k] + d_sel * m->rows[r].dforce[sel][k]) * m->now.lambda[r];
     if (el->sw >= 0 && (!el->cls->sw->on_fixed_rows || ptd__mode_is_active(el))) {
         /* (force[0] is the kinematics for a plain row, the at-rest force set of a lossy mesh's) */
         r = m->n_fixed + el->sw;
         for (k = 0; k < m->rows[r].n; ++k)
-            if (m->rows[r].body[k] == b) t -= m->rows[r].force[0][k] * m->now.lambda[r];
+            if (m->rows[r].body[k] == b) t -= (m->rows[r].force[0][k] + d_rest * m->rows[r].dforce[0][k]) * m->now.lambda[r];
     }
     if (el->cls->torque_on) t += el->cls->torque_on(m, el, b);
     return t;

@@ -1214,19 +1214,37 @@ static int do_pair(parser *p, const char *comp)
     return added(p, st);
 }
 
+/* A number or table(speed:value, ...) of item k: the number into *value, or the table's points */
+static int number_or_table(parser *p, long k, const char *what, double *value, int *n, const double **xs_out, const double **ys_out)
+{
+    const item *it = &p->it[k];
+    if (p->t[it->v0].kind == T_WORD && it->v1 == it->v0 + 1) return get_number(p, k, value);
+    if (tok_is(p, it->v0, "table") && p->t[it->v0 + 1].kind == T_LP) {
+        double *xs = NULL, *ys = NULL;
+        if (get_table(p, it->v0, it->v1 - 1, what, n, &xs, &ys)) return -1;
+        *xs_out = xs;
+        *ys_out = ys;
+        return 0;
+    }
+    return expected(p, it->v0, "a number or table(speed:efficiency, ...)");
+}
+
 static int do_gear(parser *p)
 {
     static const param ps[] = { { "name", A_NAME, F_POS | F_REQ }, { "input", A_BODY, F_POS | F_REQ },
                                 { "output", A_BODY, F_POS | F_REQ }, { "ratio", A_NUM, 0 },
                                 { "teeth_input", A_INT, 0 }, { "teeth_output", A_INT, 0 }, { "internal", A_INT, 0 },
-                                { "efficiency", A_NUM, 0 }, { "efficiency_backward", A_NUM, 0 } };
+                                { "efficiency", A_MU, 0 }, { "efficiency_backward", A_MU, 0 } };
     char name[NAME_MAX_LEN + 1];
     ptd_gear_def d = ptd_default_gear_def();
     ptd_id id;
     ptd_status st;
     if (bind(p, "gear", ps, 9) || get_new_name(p, B(0), name) || get_body(p, B(1), 0, &d.input) ||
-        get_body(p, B(2), 0, &d.output) || (HAS(7) && get_number(p, B(7), &d.efficiency)) ||
-        (HAS(8) && get_number(p, B(8), &d.efficiency_backward))) {
+        get_body(p, B(2), 0, &d.output) ||
+        (HAS(7) && number_or_table(p, B(7), "speeds", &d.efficiency, &d.n_efficiency_points, &d.efficiency_speeds,
+                                   &d.efficiency_values)) ||
+        (HAS(8) && number_or_table(p, B(8), "speeds", &d.efficiency_backward, &d.n_efficiency_backward_points,
+                                   &d.efficiency_backward_speeds, &d.efficiency_backward_values))) {
         return -1;
     }
     if (HAS(3) && (HAS(4) || HAS(5))) {
@@ -1258,7 +1276,7 @@ static int do_planetary(parser *p)
     static const param ps[] = { { "name", A_NAME, F_POS | F_REQ }, { "sun", A_BODY, F_POS | F_REQ },
                                 { "ring", A_BODY, F_POS | F_REQ }, { "carrier", A_BODY, F_POS | F_REQ },
                                 { "teeth_sun", A_INT, F_REQ }, { "teeth_ring", A_INT, F_REQ },
-                                { "planet", A_BODY, 0 }, { "efficiency", A_NUM, 0 } };
+                                { "planet", A_BODY, 0 }, { "efficiency", A_MU, 0 } };
     char name[NAME_MAX_LEN + 1];
     ptd_planetary_def d = ptd_default_planetary_def();
     ptd_id id;
@@ -1266,7 +1284,8 @@ static int do_planetary(parser *p)
     if (bind(p, "planetary", ps, 8) || get_new_name(p, B(0), name) || get_body(p, B(1), 0, &d.sun) ||
         get_body(p, B(2), 0, &d.ring) || get_body(p, B(3), 0, &d.carrier) || get_int(p, B(4), &d.teeth_sun) ||
         get_int(p, B(5), &d.teeth_ring) || (HAS(6) && get_body(p, B(6), 0, &d.planet)) ||
-        (HAS(7) && get_number(p, B(7), &d.efficiency))) {
+        (HAS(7) && number_or_table(p, B(7), "speeds", &d.efficiency, &d.n_efficiency_points, &d.efficiency_speeds,
+                                   &d.efficiency_values))) {
         return -1;
     }
     d.name = name;

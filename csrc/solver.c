@@ -35,6 +35,16 @@ typedef struct ptd__entry {
     int *inv;                /* n_inv: their index among the active rows */
     double *null_c;          /* n_null x n_inv, row-major */
     double *share_work;      /* workspace of the sharing: n_null^2 + 2 n_null + n_inv */
+    /* efficiencies over speed: the active rows of meshes with a table (column n + r of the
+     * matrix holds the row's force set at the reference efficiency); z_j = K^-1 u_j with u_j the
+     * set's d force / d eta, so K(eta) x = b is solved by the Woodbury identity around the
+     * factorization: x = y - Z (I + D C)^-1 D y_c, y = K^-1 b, C_ij = z_j[c_i], D = diag(eta - eta_ref) */
+    int n_tab;
+    int *tab_col;            /* n_tab: the row's column (n + its index among the active rows) */
+    int *tab_element;        /* n_tab: its element */
+    int *tab_set;            /* n_tab: the force set its column holds (0 or 1) */
+    double *tab_z;           /* dim x n_tab, column-major */
+    double *tab_work;        /* n_tab^2 + 2 n_tab */
 } ptd__entry;
 
 struct ptd__solver {
@@ -77,6 +87,11 @@ static void entry_clear(ptd_model *m, ptd__entry *e)
     ptd__free(m, e->inv);
     ptd__free(m, e->null_c);
     ptd__free(m, e->share_work);
+    ptd__free(m, e->tab_col);
+    ptd__free(m, e->tab_element);
+    ptd__free(m, e->tab_set);
+    ptd__free(m, e->tab_z);
+    ptd__free(m, e->tab_work);
     memset(e, 0, sizeof *e);
 }
 
@@ -514,6 +529,93 @@ void ptd__solver_share(ptd_model *m, double t, const double *x, double *lambda)
     }
 }
 
+/* The rows of meshes with an efficiency over speed among the active rows, and z_j = K^-1 u_j for
+ * each (one solve per row, once per active set): what the Woodbury correction of every solve
+ * needs (ptd__solver_apply). */
+static ptd_status tabled_rows(ptd_model *m, ptd__entry *e)
+{
+    ptd__solver *s = m->solver;
+    int r, k, n = m->n_bodies, dim = e->dim, nt = 0;
+    for (r = 0; r < e->n_active; ++r)
+        if (m->elements[m->rows[e->rows[r]].element].eta_tabled) nt++;
+    e->n_tab = 0;
+    if (nt == 0) return PTD_OK;
+    e->tab_col = (int *)ptd__alloc(m, (size_t)nt * sizeof(int));
+    e->tab_element = (int *)ptd__alloc(m, (size_t)nt * sizeof(int));
+    e->tab_set = (int *)ptd__alloc(m, (size_t)nt * sizeof(int));
+    e->tab_z = (double *)ptd__alloc(m, (size_t)nt * (size_t)dim * sizeof(double));
+    e->tab_work = (double *)ptd__alloc(m, (size_t)(nt * nt + 2 * nt) * sizeof(double));
+    if (!e->tab_col || !e->tab_element || !e->tab_set || !e->tab_z || !e->tab_work)
+        return ptd__fail(m, PTD_ERR_NOMEM, "out of memory building an active set");
+    for (r = 0; r < e->n_active; ++r) {
+        const ptd__row *row = &m->rows[e->rows[r]];
+        double *z;
+        int col_set;
+        if (!m->elements[row->element].eta_tabled) continue;
+        col_set = row_mode(m, e->mask, row);
+        z = e->tab_z + (size_t)e->n_tab * (size_t)dim;
+        for (k = 0; k < dim; ++k) z[k] = 0.0;
+        for (k = 0; k < row->n; ++k) z[row->body[k]] = row->dforce[col_set][k];
+        if (!klu_solve(e->sym, e->num, dim, 1, z, &s->common))
+            return ptd__fail(m, PTD_ERR_SOLVER, "klu_solve failed (status %d)", s->common.status);
+        e->tab_col[e->n_tab] = n + r;
+        e->tab_element[e->n_tab] = row->element;
+        /* the efficiency it follows: its column's set; an at-rest row (after the fixed rows) holds
+         * the output-drives set B in both */
+        e->tab_set[e->n_tab] = e->rows[r] >= m->n_fixed ? 1 : col_set;
+        e->n_tab++;
+    }
+    return PTD_OK;
+}
+
+/* x := K(eta)^-1 b from y = K(eta_ref)^-1 b in x (dim values): the Woodbury correction for the
+ * meshes whose efficiency is a table over speed, at the speeds w.  Allocation-free (the entry's
+ * workspace); a small dense solve with partial pivoting. */
+static void tabled_correction(ptd_model *m, const ptd__entry *e, const double *w, double *x)
+{
+    int k = e->n_tab, i, j, c, dim = e->dim, any = 0;
+    double *a = e->tab_work, *d = a + k * k, *rhs = d + k;
+    for (i = 0; i < k; ++i) {
+        const ptd__element *el = &m->elements[e->tab_element[i]];
+        d[i] = el->cls->sw->eta_delta(el, w, e->tab_set[i]);
+        if (d[i] != 0.0) any = 1;
+    }
+    if (!any) return;
+    /* (I + D C) s = D y_c */
+    for (i = 0; i < k; ++i) {
+        for (j = 0; j < k; ++j) a[i * k + j] = (i == j ? 1.0 : 0.0) + d[i] * e->tab_z[(size_t)j * (size_t)dim + (size_t)e->tab_col[i]];
+        rhs[i] = d[i] * x[e->tab_col[i]];
+    }
+    for (c = 0; c < k; ++c) {
+        int piv = c;
+        for (i = c + 1; i < k; ++i)
+            if (fabs(a[i * k + c]) > fabs(a[piv * k + c])) piv = i;
+        if (piv != c) {
+            for (j = 0; j < k; ++j) {
+                double t = a[c * k + j];
+                a[c * k + j] = a[piv * k + j];
+                a[piv * k + j] = t;
+            }
+            { double t = rhs[c]; rhs[c] = rhs[piv]; rhs[piv] = t; }
+        }
+        for (i = c + 1; i < k; ++i) {
+            double f = a[i * k + c] / a[c * k + c];
+            for (j = c; j < k; ++j) a[i * k + j] -= f * a[c * k + j];
+            rhs[i] -= f * rhs[c];
+        }
+    }
+    for (c = k - 1; c >= 0; --c) {
+        for (j = c + 1; j < k; ++j) rhs[c] -= a[c * k + j] * rhs[j];
+        rhs[c] /= a[c * k + c];
+    }
+    for (j = 0; j < k; ++j) {
+        const double *z = e->tab_z + (size_t)j * (size_t)dim;
+        double sj = rhs[j];
+        if (sj == 0.0) continue;
+        for (i = 0; i < dim; ++i) x[i] -= z[i] * sj;
+    }
+}
+
 /* Build the factorization of the active set m->mask.  Redundant stuck rows are found by a dense
  * rank check: up front for small models (one analysis per set), only after a singular
  * factorization for medium ones, not at all above PTD_DENSE_RANK_LIMIT bodies. */
@@ -566,6 +668,8 @@ static ptd_status build_entry(ptd_model *m, ptd__entry *e)
         goto done;
     }
     st = null_vectors(m, e, cand, keep, n_cand);
+    if (st) goto done;
+    st = tabled_rows(m, e);
     if (st) goto done;
     dim = e->dim;
     if (dim <= m->def.dense_operator_max_dim) {
@@ -777,7 +881,7 @@ ptd_status ptd__solver_solve(ptd_model *m, double *rhs)
 
 /* Accelerations (and, when lambda is not NULL, the lambdas of every global row) for the
  * generalized forces Q, which are nonzero only on m->force_body. */
-ptd_status ptd__solver_apply(ptd_model *m, const double *Q, double *wdot, double *lambda)
+ptd_status ptd__solver_apply(ptd_model *m, const double *Q, const double *w, double *wdot, double *lambda)
 {
     ptd__solver *s = m->solver;
     ptd__entry *e;
@@ -792,8 +896,8 @@ ptd_status ptd__solver_apply(ptd_model *m, const double *Q, double *wdot, double
 #endif
         const double *G = e->Gf;
         const int *fb = e->fb;
-        int nfb = e->n_fb, rows = lambda ? dim : n;
-        double *y = lambda ? s->tmp : wdot;
+        int nfb = e->n_fb, rows = lambda || e->n_tab ? dim : n;
+        double *y = lambda || e->n_tab ? s->tmp : wdot;
         /* register-blocked: four (then two, then one) rows at a time accumulate over the force
          * columns in order, so every y[i] is the same sum as a plain loop; the inner stages need
          * only the n acceleration rows */
@@ -827,10 +931,9 @@ ptd_status ptd__solver_apply(ptd_model *m, const double *Q, double *wdot, double
             y[i] = a0;
         }
         s->n_operator++;
-        if (lambda) {
-            memcpy(wdot, y, (size_t)n * sizeof(double));
-            scatter(m, y, lambda);
-        }
+        if (e->n_tab && w) tabled_correction(m, e, w, y);
+        if (y != wdot) memcpy(wdot, y, (size_t)n * sizeof(double));
+        if (lambda) scatter(m, y, lambda);
         return PTD_OK;
     }
     {
@@ -840,6 +943,7 @@ ptd_status ptd__solver_apply(ptd_model *m, const double *Q, double *wdot, double
         for (i = n; i < dim; ++i) rhs[i] = 0.0;
         st = ptd__solver_solve(m, rhs);
         if (st) return st;
+        if (e->n_tab && w) tabled_correction(m, e, w, rhs);
         memcpy(wdot, rhs, (size_t)n * sizeof(double));
         if (lambda) scatter(m, rhs, lambda);
         return PTD_OK;

@@ -40,6 +40,8 @@ static void put_row(ptd__row *r, int element, const ptd__row *src)
         /* a row loads its bodies as its kinematics says, unless its element says otherwise */
         r->force[0][k] = src->lossy ? src->force[0][i] : src->coef[i];
         r->force[1][k] = src->lossy ? src->force[1][i] : src->coef[i];
+        r->dforce[0][k] = src->lossy ? src->dforce[0][i] : 0.0;
+        r->dforce[1][k] = src->lossy ? src->dforce[1][i] : 0.0;
         ++k;
     }
     r->n = k;

@@ -289,6 +289,12 @@ typedef struct ptd_gear_def {
     int internal;           /* nonzero: internal mesh (same direction), else external (reversing) */
     double efficiency;      /* mesh efficiency eta in (0, 1] when the input drives; 0 (default) or 1: lossless */
     double efficiency_backward; /* eta_b <= 1, nonzero, when the output drives; < 0: self-locking; 0 (default): as efficiency */
+    int n_efficiency_points;    /* 0 (default), or the points of eta over the input speed |w_input| (replaces efficiency) */
+    const double *efficiency_speeds; /* |w_input| [rad/s] >= 0, increasing (borrowed); linear between, held outside */
+    const double *efficiency_values; /* eta in (0, 1] (borrowed) */
+    int n_efficiency_backward_points; /* 0 (default: efficiency_backward, or the forward table), or the points of eta_b over |w_input| */
+    const double *efficiency_backward_speeds; /* [rad/s] >= 0, increasing (borrowed) */
+    const double *efficiency_backward_values; /* eta_b <= 1, finite (borrowed) */
 } ptd_gear_def;
 /** Default gear (ratio 0: tooth counts must be given). */
 PTD_API ptd_gear_def ptd_default_gear_def(void);
@@ -305,6 +311,9 @@ typedef struct ptd_planetary_def {
     int teeth_ring;         /* > teeth_sun, and teeth_ring - teeth_sun even when planet is given */
     ptd_id planet;          /* 0: massless planets; else a body for the planets' spin (inertia of all planets) */
     double efficiency;      /* basic mesh efficiency eta0 in (0, 1] in the carrier frame (massless planets); 0 (default) or 1: lossless */
+    int n_efficiency_points;    /* 0 (default), or the points of eta0 over the carrier-frame sun speed |w_sun - w_carrier| (replaces efficiency) */
+    const double *efficiency_speeds; /* [rad/s] >= 0, increasing (borrowed); linear between, held outside */
+    const double *efficiency_values; /* eta0 in (0, 1] (borrowed) */
 } ptd_planetary_def;
 /** Default planetary set. */
 PTD_API ptd_planetary_def ptd_default_planetary_def(void);

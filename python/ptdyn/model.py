@@ -543,6 +543,20 @@ class Model(object):
                                  lib.ptd_default_damper_def(), name, a=self._body_id(a),
                                  b=self._body_id(b), damping=damping)
 
+    def _efficiency(self, value, key, keep, fields):
+        """A constant efficiency, or a table over speed ``(speeds [rad/s], values)``: into the
+        def's fields ``key`` or ``n_<key>_points`` / ``<key>_speeds`` / ``<key>_values``."""
+        if value is None:
+            return
+        if isinstance(value, (tuple, list)) and len(value) == 2 and hasattr(value[0], "__len__"):
+            sp, n = as_doubles(value[0], keep)
+            vp, n2 = as_doubles(value[1], keep)
+            if n != n2:
+                raise ValueError("%s: %d speeds but %d values" % (key, n, n2))
+            fields.update({"n_%s_points" % key: n, "%s_speeds" % key: sp, "%s_values" % key: vp})
+        else:
+            fields[key] = value
+
     def add_gear(self, name, input, output, ratio=None, teeth_input=None, teeth_output=None,
                  internal=False, efficiency=None, efficiency_backward=None):
         """Simple gear w_input = ratio * w_output: give ``ratio`` (signed, nonzero), or the tooth
@@ -550,26 +564,33 @@ class Model(object):
         in (0, 1] when the input drives and ``efficiency_backward`` (default eta; <= 1, nonzero,
         below 0 for a self-locking gear) when the output drives make a lossy mesh whose power-flow
         direction is a mode, at rest holding any ratio between the two (docs/method.md section 5).
-        Torque = delivered by the input body into the gear [N*m]."""
-        return self._add_element(
-            lib.ptd_add_gear, "ptd_gear_def", lib.ptd_default_gear_def(), name,
-            input=self._body_id(input), output=self._body_id(output), ratio=ratio,
-            teeth_input=None if teeth_input is None else _int(teeth_input, "teeth_input"),
-            teeth_output=None if teeth_output is None else _int(teeth_output, "teeth_output"),
-            internal=1 if internal else 0, efficiency=efficiency,
-            efficiency_backward=efficiency_backward)
+        Either may be a table over the input speed, ``(speeds [rad/s] >= 0, values)``, linear
+        between its points and held outside.  Torque = delivered by the input body into the gear
+        [N*m]."""
+        keep = []
+        fields = dict(input=self._body_id(input), output=self._body_id(output), ratio=ratio,
+                      teeth_input=None if teeth_input is None else _int(teeth_input, "teeth_input"),
+                      teeth_output=None if teeth_output is None else _int(teeth_output, "teeth_output"),
+                      internal=1 if internal else 0)
+        self._efficiency(efficiency, "efficiency", keep, fields)
+        self._efficiency(efficiency_backward, "efficiency_backward", keep, fields)
+        d = self._def("ptd_gear_def", lib.ptd_default_gear_def(), keep, name, **fields)
+        return self._element(self._add(lib.ptd_add_gear, d))
 
     def add_planetary(self, name, sun, ring, carrier, teeth_sun, teeth_ring, planet=None,
                       efficiency=None):
         """Simple planetary set, w_sun + k w_ring - (1+k) w_carrier = 0 with k = teeth_ring /
         teeth_sun; ``planet`` an optional body for the planets' spin; ``efficiency`` the basic
-        mesh efficiency eta0 in (0, 1] in the carrier frame (massless planets).  Torque =
+        mesh efficiency eta0 in (0, 1] in the carrier frame (massless planets), or a table over
+        the carrier-frame sun speed |w_sun - w_carrier|, ``(speeds [rad/s], values)``.  Torque =
         delivered by the sun into the set [N*m]."""
-        return self._add_element(
-            lib.ptd_add_planetary, "ptd_planetary_def", lib.ptd_default_planetary_def(), name,
-            sun=self._body_id(sun), ring=self._body_id(ring), carrier=self._body_id(carrier),
-            teeth_sun=_int(teeth_sun, "teeth_sun"), teeth_ring=_int(teeth_ring, "teeth_ring"),
-            planet=None if planet is None else self._body_id(planet), efficiency=efficiency)
+        keep = []
+        fields = dict(sun=self._body_id(sun), ring=self._body_id(ring), carrier=self._body_id(carrier),
+                      teeth_sun=_int(teeth_sun, "teeth_sun"), teeth_ring=_int(teeth_ring, "teeth_ring"),
+                      planet=None if planet is None else self._body_id(planet))
+        self._efficiency(efficiency, "efficiency", keep, fields)
+        d = self._def("ptd_planetary_def", lib.ptd_default_planetary_def(), keep, name, **fields)
+        return self._element(self._add(lib.ptd_add_planetary, d))
 
     def _friction(self, fn, default, name, a, b, faces, r_eff, mu_static, mu_kinetic, mu_table,
                   force, initial_mode, hydraulic=None, thermal=None):

@@ -2,6 +2,7 @@
  * stick-slip.  Closed forms with the input driving and with the output driving, the power-flow
  * reversals under a sine torque at their closed-form times, the energy balance (input work =
  * kinetic energy + losses), the file keys and parameters. */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -349,6 +350,130 @@ static void prefactor_and_snapshot_with_the_rest_mode(void **state)
     ptd_model_destroy(m);
 }
 
+/* Linear interpolation in (xs, ys), held outside: the tables of the efficiency tests. */
+static double interp(const double *xs, const double *ys, int n, double x)
+{
+    int i;
+    if (x <= xs[0]) return ys[0];
+    if (x >= xs[n - 1]) return ys[n - 1];
+    for (i = 0; x > xs[i + 1]; ++i) {}
+    return ys[i] + (ys[i + 1] - ys[i]) * (x - xs[i]) / (xs[i + 1] - xs[i]);
+}
+
+/* The reduced one-body equations of the two efficiency-over-speed cases below (independent of the
+ * multibody core): dw/dt = f(w), integrated by RK4 with a step of 1e-6 s. */
+typedef double (*rate_fn)(double w);
+static double reference(rate_fn f, double t_end)
+{
+    const double h = 1e-6;
+    long i, n = (long)(t_end / h + 0.5);
+    double w = 0.0;
+    for (i = 0; i < n; ++i) {
+        double k1 = f(w), k2 = f(w + 0.5 * h * k1), k3 = f(w + 0.5 * h * k2), k4 = f(w + h * k3);
+        w += h * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0;
+    }
+    return w;
+}
+
+static const double EX[2] = { 0.0, 50.0 }, EY[2] = { 0.95, 0.85 };
+/* gear r = 3, J_in 0.05, J_out 0.2, T = 10 on the input, eta(|w_in|): a_out = eta r T / (J_out + eta r^2 J_in) */
+static double gear_rate(double w_out)
+{
+    double eta = interp(EX, EY, 2, fabs(3.0 * w_out));
+    return eta * 3.0 * 10.0 / (0.2 + eta * 9.0 * 0.05);
+}
+/* planetary k = 2, sun 0.01, carrier 0.3, ring held, T = 20 on the sun, eta0(|w_s - w_c|) = eta0(k w_c):
+ * a_c = (1 + k eta0) T / (J_c + (1 + k eta0)(1 + k) J_s) */
+static double planetary_rate(double w_c)
+{
+    double eta = interp(EX, EY, 2, fabs(2.0 * w_c));
+    return (1.0 + 2.0 * eta) * 20.0 / (0.3 + (1.0 + 2.0 * eta) * 3.0 * 0.01);
+}
+
+/* Efficiency as a table over speed (the matrix holds its value at rest; the solver corrects every
+ * solve by a rank-one update, no refactorization): a gear and a planetary set driven from rest
+ * through eta = table(0:0.95, 50:0.85) (falling, held beyond 50 rad/s) against the reduced
+ * one-body equation integrated independently, to 1e-9; the work equals the kinetic energy plus
+ * the loss integral (1e-9); a constant table is the constant efficiency exactly; nothing is
+ * factored after finalize; bad tables are refused with the element and the value. */
+static void efficiency_over_speed(void **state)
+{
+    const char *gear_text = "body in inertia=0.05\nbody out inertia=0.2\n"
+                            "gear g in out ratio=3 efficiency=table(0:0.95, 50:0.85)\nsource t_in in torque=10\n";
+    const char *pg_text = "body sun inertia=0.01\nbody ring inertia=0.05\nbody carrier inertia=0.3\n"
+                          "planetary pg sun ring carrier teeth_sun=40 teeth_ring=80 efficiency=table(0:0.95, 50:0.85)\n"
+                          "joint hold ring ground\nsource t sun torque=20\n";
+    char msg[512];
+    ptd_model *m = NULL, *c = NULL;
+    ptd_body_state bi, bo;
+    ptd_element_state es;
+    ptd_model_info i0, i1;
+    ptd_id g;
+    double want, ke, tq, v;
+    ptd_model_def d = ptd_default_model_def();
+    (void)state;
+    d.max_step = 1e-4;
+    assert_int_equal(ptd_model_load_string(gear_text, "t", &d, &m, msg, (int)sizeof msg), PTD_OK);
+    OK(m, ptd_model_finalize(m));
+    OK(m, ptd_model_get_info(m, &i0));
+    OK(m, ptd_model_advance(m, 1.5));
+    OK(m, ptd_model_get_info(m, &i1));
+    assert_int_equal(i1.n_factor, i0.n_factor);                     /* no refactorization for eta(w) */
+    OK(m, ptd_body_get_state(m, 1, &bi));
+    OK(m, ptd_body_get_state(m, 2, &bo));
+    want = reference(gear_rate, 1.5);
+    assert_true(bi.speed > 100.0);                                   /* through the slope into the held part */
+    if (rel_err(bo.speed, want) >= 1e-9) print_error("w_out %.15g, want %.15g\n", bo.speed, want);
+    assert_true(rel_err(bo.speed, want) < 1e-9);
+    OK(m, ptd_model_find_element(m, "g", &g));
+    OK(m, ptd_element_get_state(m, g, &es));
+    OK(m, ptd_element_torque_on(m, g, 2, &tq));
+    assert_true(rel_err(tq, 0.85 * 3.0 * es.torque) < 1e-12);       /* eta at the current speed reaches the output */
+    ke = 0.5 * 0.05 * bi.speed * bi.speed + 0.5 * 0.2 * bo.speed * bo.speed;
+    assert_true(fabs(10.0 * bi.angle - (ke + es.energy)) < 1e-9 * 10.0 * bi.angle);
+    /* a table replaces the constant: efficiency is not a parameter then */
+    assert_int_equal(ptd_model_get_parameter(m, "g.efficiency", &v), PTD_ERR_NAME);
+    ptd_model_destroy(m);
+
+    assert_int_equal(ptd_model_load_string(pg_text, "t", &d, &m, msg, (int)sizeof msg), PTD_OK);
+    OK(m, ptd_model_finalize(m));
+    OK(m, ptd_model_advance(m, 1.5));
+    OK(m, ptd_body_get_state(m, 3, &bo));
+    OK(m, ptd_body_get_state(m, 1, &bi));
+    want = reference(planetary_rate, 1.5);
+    assert_true(2.0 * bo.speed > 100.0);
+    if (rel_err(bo.speed, want) >= 1e-9) print_error("w_c %.15g, want %.15g\n", bo.speed, want);
+    assert_true(rel_err(bo.speed, want) < 1e-9);
+    OK(m, ptd_model_find_element(m, "pg", &g));
+    OK(m, ptd_element_get_state(m, g, &es));
+    ke = 0.5 * 0.01 * bi.speed * bi.speed + 0.5 * 0.3 * bo.speed * bo.speed;
+    assert_true(fabs(20.0 * bi.angle - (ke + es.energy)) < 1e-9 * 20.0 * bi.angle);
+    ptd_model_destroy(m);
+
+    /* a constant table is the constant */
+    assert_int_equal(ptd_model_load_string("body in inertia=0.05\nbody out inertia=0.2\ngear g in out ratio=3 efficiency=table(0:0.9, 10:0.9)\n"
+                                           "source t_in in torque=10\n", "t", &d, &m, msg, (int)sizeof msg), PTD_OK);
+    assert_int_equal(ptd_model_load_string("body in inertia=0.05\nbody out inertia=0.2\ngear g in out ratio=3 efficiency=0.9\n"
+                                           "source t_in in torque=10\n", "t", &d, &c, msg, (int)sizeof msg), PTD_OK);
+    OK(m, ptd_model_finalize(m));
+    OK(c, ptd_model_finalize(c));
+    OK(m, ptd_model_advance(m, 1.0));
+    OK(c, ptd_model_advance(c, 1.0));
+    OK(m, ptd_body_get_state(m, 2, &bi));
+    OK(c, ptd_body_get_state(c, 2, &bo));
+    assert_true(bi.speed == bo.speed);
+    ptd_model_destroy(m);
+    ptd_model_destroy(c);
+
+    /* errors name the element, the key and the value */
+    assert_int_equal(ptd_model_load_string("body in inertia=0.05\nbody out inertia=0.2\ngear g in out ratio=3 efficiency=table(0:0.9, 10:1.2)\n",
+                                           "t", &d, &m, msg, (int)sizeof msg), PTD_ERR_VALUE);
+    assert_non_null(strstr(msg, "gear 'g': efficiency table value 2 = 1.2 must be in (0, 1]"));
+    assert_int_equal(ptd_model_load_string("body in inertia=0.05\nbody out inertia=0.2\ngear g in out ratio=3 efficiency=table(-5:0.9, 10:0.8)\n",
+                                           "t", &d, &m, msg, (int)sizeof msg), PTD_ERR_VALUE);
+    assert_non_null(strstr(msg, "efficiency table speed 1 = -5 rad/s must be >= 0"));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -360,6 +485,7 @@ int main(void)
         cmocka_unit_test(self_locking_gear_holds_and_releases),
         cmocka_unit_test(balanced_gear_holds_inside_the_band),
         cmocka_unit_test(prefactor_and_snapshot_with_the_rest_mode),
+        cmocka_unit_test(efficiency_over_speed),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -213,3 +213,30 @@ def test_load_drag_table_over_speed():
         assert f.body_state("rotor").speed == m.body_state("rotor").speed
     with pytest.raises(ValueError):
         ptdyn.Model().add_load("x", ptdyn.GROUND, drag=([0.0, 1.0], [1.0]))
+
+
+def test_efficiency_table_over_speed_from_python():
+    """add_gear(efficiency=(speeds, values)) is the file's efficiency=table(...): the same run
+    bit for bit, between the runs at the table's two ends; a length mismatch is a ValueError."""
+    text = ("body in inertia=0.05\nbody out inertia=0.2\n"
+            "gear g in out ratio=3 efficiency=table(0:0.95, 50:0.85)\nsource t_in in torque=10\n")
+    with ptdyn.Model.loads(text, max_step=1e-4) as f:
+        f.finalize()
+        f.advance(1.5)
+        w_file = f.body_state("out").speed
+    m = ptdyn.Model(max_step=1e-4)
+    a, b = m.add_body("in", 0.05), m.add_body("out", 0.2)
+    m.add_gear("g", a, b, ratio=3, efficiency=([0.0, 50.0], [0.95, 0.85]))
+    m.add_torque_source("t_in", a, 10.0)
+    m.finalize()
+    m.advance(1.5)
+    assert m.body_state("out").speed == w_file
+    ends = []
+    for eta in (0.95, 0.85):
+        with ptdyn.Model.loads(text.replace("table(0:0.95, 50:0.85)", str(eta)), max_step=1e-4) as c:
+            c.finalize()
+            c.advance(1.5)
+            ends.append(c.body_state("out").speed)
+    assert ends[1] < w_file < ends[0]
+    with pytest.raises(ValueError):
+        ptdyn.Model().add_gear("x", ptdyn.GROUND, ptdyn.GROUND, ratio=2, efficiency=([0.0, 1.0], [0.9]))
