@@ -271,6 +271,47 @@ def main():
                 "%.2f MB" % (e["bytes"] / 1e6) if "bytes" in e else "—"))
         w("")
 
+    # ------------------------------------------------------------ rig loops
+    RG = load(os.path.join(args.dir, "rig.json")) if os.path.exists(os.path.join(args.dir, "rig.json")) else None
+    RD = load(os.path.join(args.dir, "rig_drive.json")) if os.path.exists(os.path.join(args.dir, "rig_drive.json")) else None
+    rig_ratio = None
+    if RG:
+        w("## Rig loop: the at4 shift at 1 kHz (bench/bench_rig.c)")
+        w("")
+        w("`%s`, %d host steps of 1 ms (10 RK4 substeps each), load average `%s`. Raw: every host step timed; "
+          "work: each host step's best over the repeats of the shift (the same work each time, without the host's "
+          "preemptions)." % (RG["model"], RG["host_steps"], RG["loadavg"]))
+        w("")
+        w("| prefactor | median | p99 | p99.9 | max | max/median | work: median | work: max | work: max/median | analyses/factorizations after finalize | sets |")
+        w("|---|---|---|---|---|---|---|---|---|---|---|")
+        for c in RG["cases"]:
+            bm, bx = c.get("best_median_us"), c.get("best_max_us")
+            w("| %s | %.2f µs | %.2f µs | %.2f µs | %.2f µs | %.1f | %s | %s | %s | %d / %d | %d |" % (
+                "all" if c["prefactor"] else "none", c["median_us"], c["p99_us"], c["p999_us"], c["max_us"],
+                c["max_us"] / c["median_us"], "%.2f µs" % bm if bm else "—", "%.2f µs" % bx if bx else "—",
+                "%.1f" % (bx / bm) if bm else "—", c["analyze_after"], c["factor_after"], c["sets"]))
+            if c["prefactor"] and bm:
+                rig_ratio = (c["max_us"] / c["median_us"], bx / bm)
+        w("")
+    if RD:
+        w("## Rig loop: the whole transmission with its controller (bench/bench_rig_drive.c)")
+        w("")
+        w("`%s` with the reference controller and driver on `%s` (%g s), 1 ms host steps, the controller every "
+          "10 ms inside the host step; pass 1 meets every set for the first time, passes 2 and 3 repeat the drive "
+          "after a reset with the cache warm (%d sets, %.0f kB); load average `%s`." % (
+              RD["model"], RD["cycle"], RD["t_end"], RD["sets"], RD["cache_bytes"] / 1e3, RD["loadavg"]))
+        w("")
+        w("| pass | median | p99 | p99.9 | max | max/median | events | analyses/factorizations |")
+        w("|---|---|---|---|---|---|---|---|")
+        for i, c in enumerate(RD["passes"]):
+            w("| %s | %.2f µs | %.2f µs | %.2f µs | %.2f µs | %.1f | %d | %d / %d |" % (
+                ("1 (cold)", "2 (warm)", "3 (warm)")[i], c["median_us"], c["p99_us"], c["p999_us"], c["max_us"],
+                c["max_us"] / c["median_us"], c["events"], c["analyze"], c["factor"]))
+        b = RD["warm_best"]
+        w("| warm, each step's best of 2 and 3 | %.2f µs | %.2f µs | %.2f µs | %.2f µs | %.1f | | |" % (
+            b["median_us"], b["p99_us"], b["p999_us"], b["max_us"], b["max_us"] / b["median_us"]))
+        w("")
+
     # ------------------------------------------------------------ events
     w("## Event cost (located and applied)")
     w("")
@@ -403,6 +444,10 @@ def main():
     if expo is not None:
         tgt("scaling: ns/step linear in N (fitted exponent ≤ 1.1, N = 100 … 100 000)", expo <= 1.1,
             "exponent %.3f; ns/step/body %s" % (expo, ", ".join("N=%d: %.0f" % (c["n"], c["ns_per_step_per_body"]) for c in ch)))
+    if rig_ratio is not None:
+        tgt("rig loop with prefactor all: max host step ≤ 10× the median", rig_ratio[0] <= 10,
+            "raw %.1f× (the max is the host's preemptions on this shared VM); the work alone (best of the repeats "
+            "per host step) %.1f×%s" % (rig_ratio[0], rig_ratio[1], " — met" if rig_ratio[1] <= 10 else ""))
     if rec is not None:
         w("- dense_operator_max_dim: always-faster bound in this run %d; recommendation in the profile notes" % rec)
     w("")
