@@ -8,7 +8,9 @@
  * its lossy meshes has 16 mask bits, above the 12 of `prefactor all`); the model, controller and
  * driver are then reset and the run repeated twice with the cache warm (capacity 256, --cache N:
  * room for every set the drive meets, so the warm passes factor nothing -- a rig that runs its
- * scenario once at start-up is then bounded like a prefactored one).  Reports, per pass, the
+ * scenario once at start-up is then bounded like a prefactored one).  A fourth pass runs a fresh
+ * model prefactored from the list of the sets pass 1 met (ptd_model_save_cached_sets /
+ * ptd_model_prefactor_sets): the rig's way when prefactor all is refused; it factors nothing.  Reports, per pass, the
  * median, p99, p99.9 and max host-step time and the analyses/factorizations of the pass; and for
  * the warm passes each host step's best of the two (the work without the host's preemptions).
  * Usage: bench_rig_drive [--t-end S] [--json FILE]   (run from the repository root) */
@@ -68,8 +70,11 @@ int main(int argc, char **argv)
     ptd_tcu_commands cmd;
     ptd_driver_output d;
     long n, k, every, pass;
-    double *cost[3], *best;
-    stats st[3], warm;
+    double *cost[4], *best;
+    stats st[4], warm;
+    ptd_model *m2 = NULL;
+    void *list = NULL;
+    long list_size = 0;
     int i, cache = 256, sets = 0;
     double bytes = 0.0;
     FILE *f;
@@ -93,45 +98,64 @@ int main(int argc, char **argv)
     tick = cfg.tcu.tick;
     every = (long)floor(tick / host_dt + 0.5);
     n = (long)floor(t_end / host_dt + 0.5);
-    for (pass = 0; pass < 3; ++pass) {
+    for (pass = 0; pass < 4; ++pass) {
+        ptd_model *pm = m;
         ptd_model_info i0, i1;
         cost[pass] = (double *)malloc(sizeof(double) * (size_t)n);
+        if (pass == 3) {
+            /* a fresh model prefactored from the list of the sets pass 1 met: a rig at start-up */
+            if (ptd_model_load_file(model, &def, &m2, msg, sizeof msg) != PTD_OK || ptd_model_finalize(m2) != PTD_OK ||
+                ptd_model_prefactor_sets(m2, list, list_size) != PTD_OK ||
+                ptd_tcu_rig_bind(&rig, &cfg.rig, &cfg.tcu, m2, msg, sizeof msg) != PTD_OK) {
+                fprintf(stderr, "bench_rig_drive: %s\n", m2 ? ptd_model_last_error(m2) : msg);
+                return 1;
+            }
+            pm = m2;
+        }
         if (pass > 0) {
-            if (ptd_model_reset(m) != PTD_OK) return 1;
+            if (ptd_model_reset(pm) != PTD_OK) return 1;
             ptd_driver_reset(drv);
             if (ptd_tcu_reset(tcu, 0) != PTD_OK) return 1;
         }
         memset(&cmd, 0, sizeof cmd);
         memset(&d, 0, sizeof d);
-        ptd_model_get_info(m, &i0);
+        ptd_model_get_info(pm, &i0);
         for (k = 0; k < n; ++k) {
             double t0 = now_ns();
             if (k % every == 0) {
                 /* the controller tick: measure, driver, controller, apply */
                 ptd_tcu_measurements me;
                 double v;
-                if (ptd_tcu_rig_measure(&rig, m, 0.0, PTD_TCU_LEVER_D, &me, &v) != PTD_OK) return 1;
+                if (ptd_tcu_rig_measure(&rig, pm, 0.0, PTD_TCU_LEVER_D, &me, &v) != PTD_OK) return 1;
                 if (ptd_driver_update(drv, cyc, me.time, v, &d) != PTD_OK) return 1;
                 me.throttle = d.throttle;
                 if (ptd_tcu_update(tcu, &me, &cmd) != PTD_OK) {
                     fprintf(stderr, "bench_rig_drive: controller: %s\n", ptd_tcu_last_error(tcu));
                     return 1;
                 }
-                if (ptd_tcu_rig_apply(&rig, m, &cmd, d.throttle, d.brake_pressure) != PTD_OK) return 1;
+                if (ptd_tcu_rig_apply(&rig, pm, &cmd, d.throttle, d.brake_pressure) != PTD_OK) return 1;
             }
-            if (ptd_model_step(m, host_dt) < 0) {
-                fprintf(stderr, "bench_rig_drive: %s\n", ptd_model_last_error(m));
+            if (ptd_model_step(pm, host_dt) < 0) {
+                fprintf(stderr, "bench_rig_drive: %s\n", ptd_model_last_error(pm));
                 return 1;
             }
             cost[pass][k] = now_ns() - t0;
         }
-        ptd_model_get_info(m, &i1);
+        ptd_model_get_info(pm, &i1);
         summarize(cost[pass], n, &st[pass]);
         st[pass].analyze = i1.n_analyze - i0.n_analyze;
         st[pass].factor = i1.n_factor - i0.n_factor;
         st[pass].events = i1.n_events - i0.n_events;
-        sets = i1.n_cached_sets;
-        bytes = i1.cache_bytes;
+        if (pass == 0) {
+            /* the list of the sets the drive met, for pass 4 */
+            if (ptd_model_cached_sets_size(m, &list_size) != PTD_OK || !(list = malloc((size_t)list_size)) ||
+                ptd_model_save_cached_sets(m, list, list_size) != PTD_OK)
+                return 1;
+        }
+        if (pass < 3) {
+            sets = i1.n_cached_sets;
+            bytes = i1.cache_bytes;
+        }
     }
     best = (double *)malloc(sizeof(double) * (size_t)n);
     for (k = 0; k < n; ++k) best[k] = cost[1][k] < cost[2][k] ? cost[1][k] : cost[2][k];
@@ -143,9 +167,9 @@ int main(int argc, char **argv)
     }
     printf("rig loop, whole transmission: %s + %s on %s, %.0f s, 1 ms host steps (10 RK4 substeps), controller every %.0f ms, load average %.2f %.2f %.2f\n",
            model, cfg_path, cycle_path, t_end, 1e3 * tick, load[0], load[1], load[2]);
-    for (i = 0; i < 3; ++i)
+    for (i = 0; i < 4; ++i)
         printf("  %-14s median %7.2f us  p99 %7.2f us  p99.9 %7.2f us  max %8.2f us  (max/median %.1f)  events %ld, analyses/factorizations %ld/%ld\n",
-               i == 0 ? "pass 1 (cold)" : i == 1 ? "pass 2 (warm)" : "pass 3 (warm)", st[i].median / 1e3, st[i].p99 / 1e3,
+               i == 0 ? "pass 1 (cold)" : i == 1 ? "pass 2 (warm)" : i == 2 ? "pass 3 (warm)" : "from the list", st[i].median / 1e3, st[i].p99 / 1e3,
                st[i].p999 / 1e3, st[i].max / 1e3, st[i].max / st[i].median, st[i].events, st[i].analyze, st[i].factor);
     printf("  %-14s median %7.2f us  p99 %7.2f us  p99.9 %7.2f us  max %8.2f us  (max/median %.1f)  (each host step's best of the warm passes)\n",
            "warm, best", warm.median / 1e3, warm.p99 / 1e3, warm.p999 / 1e3, warm.max / 1e3, warm.max / warm.median);
@@ -155,7 +179,7 @@ int main(int argc, char **argv)
         if (!f) return 1;
         fprintf(f, "{\"model\": \"%s\", \"cycle\": \"%s\", \"t_end\": %g, \"host_steps\": %ld, \"sets\": %d, \"cache_bytes\": %.0f, \"loadavg\": [%.2f, %.2f, %.2f], \"passes\": [", model,
                 cycle_path, t_end, n, sets, bytes, load[0], load[1], load[2]);
-        for (i = 0; i < 3; ++i)
+        for (i = 0; i < 4; ++i)
             fprintf(f, "%s{\"median_us\": %.4f, \"p99_us\": %.4f, \"p999_us\": %.4f, \"max_us\": %.4f, \"events\": %ld, \"analyze\": %ld, \"factor\": %ld}",
                     i ? ", " : "", st[i].median / 1e3, st[i].p99 / 1e3, st[i].p999 / 1e3, st[i].max / 1e3, st[i].events, st[i].analyze,
                     st[i].factor);
@@ -163,8 +187,10 @@ int main(int argc, char **argv)
                 warm.p99 / 1e3, warm.p999 / 1e3, warm.max / 1e3);
         fclose(f);
     }
-    for (i = 0; i < 3; ++i) free(cost[i]);
+    for (i = 0; i < 4; ++i) free(cost[i]);
     free(best);
+    free(list);
+    ptd_model_destroy(m2);
     ptd_cycle_destroy(cyc);
     ptd_driver_destroy(drv);
     ptd_tcu_destroy(tcu);

@@ -298,14 +298,14 @@ def main():
         w("")
         w("`%s` with the reference controller and driver on `%s` (%g s), 1 ms host steps, the controller every "
           "10 ms inside the host step; pass 1 meets every set for the first time, passes 2 and 3 repeat the drive "
-          "after a reset with the cache warm (%d sets, %.0f kB); load average `%s`." % (
+          "after a reset with the cache warm (%d sets, %.0f kB), and a fresh model prefactored from the list of sets pass 1 saved (`ptd_model_save_cached_sets` / `ptd_model_prefactor_sets`) runs it once more; load average `%s`." % (
               RD["model"], RD["cycle"], RD["t_end"], RD["sets"], RD["cache_bytes"] / 1e3, RD["loadavg"]))
         w("")
         w("| pass | median | p99 | p99.9 | max | max/median | events | analyses/factorizations |")
         w("|---|---|---|---|---|---|---|---|")
         for i, c in enumerate(RD["passes"]):
             w("| %s | %.2f µs | %.2f µs | %.2f µs | %.2f µs | %.1f | %d | %d / %d |" % (
-                ("1 (cold)", "2 (warm)", "3 (warm)")[i], c["median_us"], c["p99_us"], c["p999_us"], c["max_us"],
+                ("1 (cold)", "2 (warm)", "3 (warm)", "fresh model prefactored from pass 1's saved list")[i], c["median_us"], c["p99_us"], c["p999_us"], c["max_us"],
                 c["max_us"] / c["median_us"], c["events"], c["analyze"], c["factor"]))
         b = RD["warm_best"]
         w("| warm, each step's best of 2 and 3 | %.2f µs | %.2f µs | %.2f µs | %.2f µs | %.1f | | |" % (

@@ -368,3 +368,113 @@ ptd_status ptd_model_restore_state(ptd_model *m, const void *buf, long size)
     m->now_valid = 1;
     return PTD_OK;
 }
+
+/* ------------------------------------------------------------------ lists of active sets
+ * A rig that cannot prefactor every set (more than 12 mask bits) runs its scenario once, saves the
+ * list of the sets it met and prefactors exactly those at start-up.  Layout: "PTDSETS1", then u32
+ * structure hash, u32 mask bits, u32 number of sets, then each set's bits, one byte per 8 bits
+ * (bit b of the set in byte b / 8, bit b % 8): independent of the word size. */
+#define SETS_MAGIC "PTDSETS1"
+
+static long sets_size(const ptd_model *m, int n)
+{
+    return 8 + 12 + (long)n * (long)((m->n_mask_bits + 7) / 8);
+}
+
+static int cached_count(const ptd_model *m)
+{
+    int n = 0;
+    while (ptd__solver_cached_mask(m, n)) n++;
+    return n;
+}
+
+ptd_status ptd_model_cached_sets_size(const ptd_model *m, long *out)
+{
+    if (!m || !out) return PTD_ERR_ARGUMENT;
+    *out = 0;
+    if (!m->finalized) return PTD_ERR_PHASE;
+    *out = sets_size(m, cached_count(m));
+    return PTD_OK;
+}
+
+ptd_status ptd_model_save_cached_sets(const ptd_model *m, void *buf, long size)
+{
+    unsigned char *p = (unsigned char *)buf;
+    int n, i, b, nb;
+    writer w;
+    if (!m || !buf) return PTD_ERR_ARGUMENT;
+    if (!m->finalized) return PTD_ERR_PHASE;
+    n = cached_count(m);
+    if (size < sets_size(m, n)) return PTD_ERR_ARGUMENT;
+    nb = (m->n_mask_bits + 7) / 8;
+    memset(p, 0, (size_t)sets_size(m, n));
+    memcpy(p, SETS_MAGIC, 8);
+    w.p = p;
+    w.at = 8;
+    put_u32(&w, structure_hash(m));
+    put_u32(&w, (unsigned long)m->n_mask_bits);
+    put_u32(&w, (unsigned long)n);
+    for (i = 0; i < n; ++i) {
+        const unsigned long *mask = ptd__solver_cached_mask(m, i);
+        unsigned char *dst = p + w.at + (size_t)i * (size_t)nb;
+        for (b = 0; b < m->n_mask_bits; ++b)
+            if (mask[b / (int)(8 * sizeof(unsigned long))] >> (b % (int)(8 * sizeof(unsigned long))) & 1UL)
+                dst[b / 8] |= (unsigned char)(1u << (b % 8));
+    }
+    return PTD_OK;
+}
+
+ptd_status ptd_model_prefactor_sets(ptd_model *m, const void *buf, long size)
+{
+    const unsigned char *p = (const unsigned char *)buf;
+    reader r;
+    unsigned long hash, bits, n, i;
+    int b, k, nb, bpw = (int)(8 * sizeof(unsigned long));
+    unsigned long *masks;
+    ptd_status st;
+    if (!m) return PTD_ERR_ARGUMENT;
+    if (!buf) return ptd__fail(m, PTD_ERR_ARGUMENT, "ptd_model_prefactor_sets: buf must not be NULL");
+    if (!m->finalized)
+        return ptd__fail(m, PTD_ERR_PHASE, "ptd_model_prefactor_sets: the model is not finalized (prefactor after ptd_model_finalize)");
+    if (size < 20 || memcmp(p, SETS_MAGIC, 8) != 0)
+        return ptd__fail(m, PTD_ERR_VALUE, "prefactor sets: %ld bytes that do not start as a list of active sets (ptd_model_save_cached_sets)", size);
+    r.p = p;
+    r.at = 8;
+    hash = get_u32(&r);
+    bits = get_u32(&r);
+    n = get_u32(&r);
+    if (hash != structure_hash(m) || bits != (unsigned long)m->n_mask_bits)
+        return ptd__fail(m, PTD_ERR_VALUE, "prefactor sets: the list is of another model (its structure or its %lu mask bits differ from this model's %d)",
+                         bits, m->n_mask_bits);
+    nb = (m->n_mask_bits + 7) / 8;
+    if (n > 1000000UL || size != sets_size(m, (int)n))
+        return ptd__fail(m, PTD_ERR_VALUE, "prefactor sets: %ld bytes, a list of %lu sets of this model has %ld", size, n,
+                         n > 1000000UL ? -1L : sets_size(m, (int)n));
+    masks = (unsigned long *)ptd__alloc(m, (size_t)(n + 1) * (size_t)m->mask_words * sizeof(unsigned long));
+    if (!masks) return ptd__fail(m, PTD_ERR_NOMEM, "prefactor sets: out of memory for %lu sets", n);
+    memset(masks, 0, (size_t)(n + 1) * (size_t)m->mask_words * sizeof(unsigned long));
+    for (i = 0; i < n; ++i) {
+        const unsigned char *src = p + r.at + (size_t)i * (size_t)nb;
+        unsigned long *mask = masks + (size_t)i * (size_t)m->mask_words;
+        for (b = 0; b < nb * 8; ++b) {
+            if (!(src[b / 8] >> (b % 8) & 1u)) continue;
+            if (b >= m->n_mask_bits) {
+                ptd__free(m, masks);
+                return ptd__fail(m, PTD_ERR_VALUE, "prefactor sets: set %lu has bit %d, beyond the %d mask bits of this model", i + 1, b,
+                                 m->n_mask_bits);
+            }
+            mask[b / bpw] |= 1UL << (b % bpw);
+        }
+        /* a lossy mesh is driven backward or at rest, not both */
+        for (k = 0; k < m->n_switch; ++k) {
+            const ptd__element *el = &m->elements[m->switch_element[k]];
+            if (el->rest_bit >= 0 && (mask[k / bpw] >> (k % bpw) & 1UL) && (mask[el->rest_bit / bpw] >> (el->rest_bit % bpw) & 1UL)) {
+                ptd__free(m, masks);
+                return ptd__fail(m, PTD_ERR_VALUE, "prefactor sets: set %lu has '%s' both driven backward and at rest", i + 1, el->name);
+            }
+        }
+    }
+    st = ptd__solver_prefactor_masks(m, masks, (int)n);
+    ptd__free(m, masks);
+    return st;
+}

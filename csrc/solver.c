@@ -825,6 +825,60 @@ ptd_status ptd__solver_prefactor(ptd_model *m)
     return ptd__solver_select(m);
 }
 
+/* The mask of the i-th cached active set (0-based among the used entries; mask_words words,
+ * owned by the cache), or NULL when there is no such set. */
+const unsigned long *ptd__solver_cached_mask(const ptd_model *m, int i)
+{
+    const ptd__solver *s = m->solver;
+    int k, seen = 0;
+    if (!s) return NULL;
+    for (k = 0; k < s->cap; ++k) {
+        if (!s->entries[k].used) continue;
+        if (seen++ == i) return s->entries[k].mask;
+    }
+    return NULL;
+}
+
+/* Build every active set of masks[0..n) (n_words each) now, the cache grown to hold them with
+ * the ones it has; sets that cannot be entered (singular) are skipped, as by prefactor all.  The
+ * current set and its redundant flags are restored.  Outside the step loop only. */
+ptd_status ptd__solver_prefactor_masks(ptd_model *m, const unsigned long *masks, int n)
+{
+    ptd__solver *s = m->solver;
+    unsigned long *saved;
+    int i, used = 0, need;
+    for (i = 0; i < s->cap; ++i) used += s->entries[i].used;
+    need = used + n;
+    if (s->cap < need) {
+        ptd__entry *grown = (ptd__entry *)ptd__alloc(m, (size_t)need * sizeof(ptd__entry));
+        if (!grown) return ptd__fail(m, PTD_ERR_NOMEM, "prefactor sets: out of memory for %d cache entries", need);
+        memset(grown, 0, (size_t)need * sizeof(ptd__entry));
+        memcpy(grown, s->entries, (size_t)s->cap * sizeof(ptd__entry));
+        ptd__free(m, s->entries);
+        s->entries = grown;
+        s->cap = need;
+    }
+    saved = (unsigned long *)ptd__alloc(m, (size_t)m->mask_words * sizeof(unsigned long));
+    if (!saved) return ptd__fail(m, PTD_ERR_NOMEM, "prefactor sets: out of memory");
+    memcpy(saved, m->mask, (size_t)m->mask_words * sizeof(unsigned long));
+    for (i = 0; i < n; ++i) {
+        ptd_status st;
+        memcpy(m->mask, masks + (size_t)i * (size_t)m->mask_words, (size_t)m->mask_words * sizeof(unsigned long));
+        st = ptd__solver_select(m);
+        if (st == PTD_ERR_SINGULAR || st == PTD_ERR_TOPOLOGY) continue;
+        if (st) {
+            memcpy(m->mask, saved, (size_t)m->mask_words * sizeof(unsigned long));
+            ptd__free(m, saved);
+            return st;
+        }
+    }
+    memcpy(m->mask, saved, (size_t)m->mask_words * sizeof(unsigned long));
+    ptd__free(m, saved);
+    s->current = -1;
+    m->message[0] = '\0';
+    return ptd__solver_select(m);
+}
+
 void ptd__solver_cache_size(const ptd_model *m, int *sets, double *bytes)
 {
     const ptd__solver *s = m->solver;

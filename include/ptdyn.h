@@ -521,6 +521,14 @@ PTD_API ptd_status ptd_model_save_state(const ptd_model *model, void *buf, long 
 /** Restore a snapshot of this model (or one of the same structure): it then continues bit-identically; another model's, another version's or a corrupt buffer is refused with a message. */
 PTD_API ptd_status ptd_model_restore_state(ptd_model *model, const void *buf, long size);
 
+/* ------------------------------------------------------------------ lists of active sets (rigs) */
+/** Size in bytes [out] of the list of the active sets cached now (ptd_model_save_cached_sets). */
+PTD_API ptd_status ptd_model_cached_sets_size(const ptd_model *model, long *out_size);
+/** Save the list of the cached active sets into buf (caller-owned, at least ptd_model_cached_sets_size bytes): run a scenario once, keep the list, prefactor it on the rig. */
+PTD_API ptd_status ptd_model_save_cached_sets(const ptd_model *model, void *buf, long size);
+/** Analyse and factor now every active set of a saved list (a model of the same structure; after finalize, outside the step loop): the cache grows to hold them and a run that meets only those sets factors nothing; another model's or a corrupt list is refused with a message. */
+PTD_API ptd_status ptd_model_prefactor_sets(ptd_model *model, const void *buf, long size);
+
 /* ------------------------------------------------------------------ outputs */
 
 /** State of a body after the last step. */

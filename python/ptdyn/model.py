@@ -972,6 +972,28 @@ class Model(object):
         self._check(lib.ptd_model_save_state(m, ffi.from_buffer(buf), len(buf)))
         return bytes(buf)
 
+    def save_cached_sets(self):
+        """The list of the active sets cached now, as bytes (``ptd_model_save_cached_sets``):
+        run a scenario once, keep the list, and ``prefactor_sets`` it in the model a rig runs,
+        so that no host step meets a set for the first time (for models above the 12 mask bits
+        of ``prefactor="all"``)."""
+        m = self._ptr()
+        size = ffi.new("long *")
+        self._check_const(lib.ptd_model_cached_sets_size(m, size), "save_cached_sets")
+        buf = bytearray(int(size[0]))
+        self._check(lib.ptd_model_save_cached_sets(m, ffi.from_buffer(buf), len(buf)))
+        return bytes(buf)
+
+    def prefactor_sets(self, sets):
+        """Analyse and factor now every active set of a ``save_cached_sets`` list (a model of
+        the same structure, finalized); another model's or a corrupt list raises PtdError."""
+        if not isinstance(sets, (bytes, bytearray, memoryview)):
+            raise TypeError("prefactor_sets takes the bytes of save_cached_sets, got %s" % type(sets).__name__)
+        if not lib.ptd_model_is_finalized(self._ptr()):
+            self.finalize()
+        data = bytes(sets)
+        self._check(lib.ptd_model_prefactor_sets(self._ptr(), data, len(data)))
+
     def restore_state(self, state):
         """Restore a snapshot of ``save_state``; another model's, another version's or a
         corrupt snapshot raises PtdError with the core's reason and changes nothing."""

@@ -2,6 +2,7 @@
 initial speeds, loads, the DP54 / prefactor options and the modes' names; each against the C
 behaviour with a value that can fail."""
 import math
+import pathlib
 
 import numpy as np
 import pytest
@@ -289,3 +290,23 @@ def test_no_parameter_shares_a_name_with_an_output_column(name):
         columns = set(m.run(0.0, 1e-3).columns)
         clash = sorted(set(m.parameters) & columns)
     assert clash == []
+
+
+def test_saved_set_lists_prefactor_a_fresh_model():
+    """save_cached_sets after a run, prefactor_sets in a fresh model: its run factors nothing and
+    equals the first run; another model's list is refused with the core's reason."""
+    path = str(pathlib.Path(__file__).resolve().parents[2] / "models" / "at4_shift12.ptd")
+    with ptdyn.Model.load(path, max_step=1e-4) as a, ptdyn.Model.load(path, max_step=1e-4) as b:
+        ra = a.run(2.5, 1e-2)
+        sets = a.save_cached_sets()
+        b.prefactor_sets(sets)
+        before = b.info
+        rb = b.run(2.5, 1e-2)
+        after = b.info
+        assert after["n_factor"] == before["n_factor"] and after["n_analyze"] == before["n_analyze"]
+        assert (ra.data == rb.data).all()
+        with ptdyn.Model.loads("body x inertia=1 speed=1\nbody y inertia=1\n"
+                               "clutch c x y faces=1 r_eff=0.1 mu_k=0.1 mu_s=0.1 force=1\n") as other:
+            other.finalize()
+            with pytest.raises(ptdyn.PtdError, match="another model"):
+                other.prefactor_sets(sets)
