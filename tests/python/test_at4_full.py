@@ -157,3 +157,40 @@ def test_gear_set_efficiency_in_each_gear(gear):
             assert abs(row["pg1.loss"]) + abs(row["pg2.loss"]) <= 1e-9 * p_in
     finally:
         m.close()
+
+
+UPSHIFT = """
+body in inertia=0.02
+body s1 inertia=0.0025
+body s2 inertia=0.006
+body r1c2 inertia=0.018
+body c1r2 inertia=0.025
+planetary pg1 sun=s1 ring=r1c2 carrier=c1r2 teeth_sun=39 teeth_ring=72 efficiency={eta0}
+planetary pg2 sun=s2 ring=c1r2 carrier=r1c2 teeth_sun=40 teeth_ring=87 efficiency={eta0}
+clutch ud in s1 faces=8 r_eff=0.08 mu_k=0.12 mu_s=0.135 force=5000 mode=stuck
+one_way_clutch owc r1c2 ground free=+1
+brake b2 s2 faces=6 r_eff=0.075 mu_k=0.12 mu_s=0.135 force=ramp(0.5, 0.8, 0, 4000)
+damper load c1r2 ground damping=0.5
+source t_in in torque=100
+"""
+
+
+def test_energy_balance_over_an_upshift_with_lossy_sets():
+    """The at4 gear set with models/at4.ptd's eta0, driven from rest by 100 N m through ud in 1st
+    (one-way clutch), then a 1-2 upshift on b2: the work of the input torque (100 N m times the
+    input angle, exact) equals the kinetic energy plus every loss -- both sets' mesh losses, the
+    clutch and brake slip energies, the load damper's -- to 1e-9 relative, over the start from
+    rest (the meshes leave rest), the torque phase, the inertia phase and the lock-up."""
+    with ptdyn.Model.loads(UPSHIFT.format(eta0=ETA0), max_step=1e-4) as m:
+        m.finalize()
+        m.advance(2.0)
+        names = [e.element for e in m.events()]
+        assert "owc" in names and "b2" in names           # the shift happened
+        assert m.element_state("b2").mode == ptdyn.Mode.STUCK
+        w = dict(zip([b.name for b in m.bodies], m.speeds))
+        inertia = {"in": 0.02, "s1": 0.0025, "s2": 0.006, "r1c2": 0.018, "c1r2": 0.025}
+        kinetic = sum(0.5 * inertia[b] * w[b] ** 2 for b in inertia)
+        losses = sum(m.element_state(e).energy for e in ("pg1", "pg2", "ud", "b2", "load"))
+        work = 100.0 * m.body_state("in").angle
+        assert m.element_state("pg1").energy > 0 and m.element_state("pg2").energy > 0
+        assert work == pytest.approx(kinetic + losses, rel=1e-9, abs=0)
