@@ -1214,19 +1214,24 @@ static int do_pair(parser *p, const char *comp)
     return added(p, st);
 }
 
+/* The table(x:y, ...) of item k (nothing else): its points; expect names the form in the message */
+static int key_table(parser *p, long k, const char *xname, const char *expect, int *n, const double **xs_out, const double **ys_out)
+{
+    const item *it = &p->it[k];
+    double *xs = NULL, *ys = NULL;
+    if (!(tok_is(p, it->v0, "table") && p->t[it->v0 + 1].kind == T_LP)) return expected(p, it->v0, expect);
+    if (get_table(p, it->v0, it->v1 - 1, xname, n, &xs, &ys)) return -1;
+    *xs_out = xs;
+    *ys_out = ys;
+    return 0;
+}
+
 /* A number or table(speed:value, ...) of item k: the number into *value, or the table's points */
 static int number_or_table(parser *p, long k, const char *what, double *value, int *n, const double **xs_out, const double **ys_out)
 {
     const item *it = &p->it[k];
     if (p->t[it->v0].kind == T_WORD && it->v1 == it->v0 + 1) return get_number(p, k, value);
-    if (tok_is(p, it->v0, "table") && p->t[it->v0 + 1].kind == T_LP) {
-        double *xs = NULL, *ys = NULL;
-        if (get_table(p, it->v0, it->v1 - 1, what, n, &xs, &ys)) return -1;
-        *xs_out = xs;
-        *ys_out = ys;
-        return 0;
-    }
-    return expected(p, it->v0, "a number or table(speed:efficiency, ...)");
+    return key_table(p, k, what, "a number or table(speed:efficiency, ...)", n, xs_out, ys_out);
 }
 
 static int do_gear(parser *p)
@@ -1326,14 +1331,9 @@ static int do_clutch(parser *p, int brake)
         return -1;
     }
     /* temperature: the friction factor over temperature, table(T:factor, ...) */
-    if (HAS(17)) {
-        const item *mt = &p->it[B(17)];
-        double *xs = NULL, *ys = NULL;
-        if (!(tok_is(p, mt->v0, "table") && p->t[mt->v0 + 1].kind == T_LP)) return expected(p, mt->v0, "table(temperature:factor, ...)");
-        if (get_table(p, mt->v0, mt->v1 - 1, "temperatures", &d.n_mu_temp_points, &xs, &ys)) return -1;
-        d.mu_temp_temps = xs;
-        d.mu_temp_factors = ys;
-    }
+    if (HAS(17) && key_table(p, B(17), "temperatures", "table(temperature:factor, ...)", &d.n_mu_temp_points, &d.mu_temp_temps,
+                             &d.mu_temp_factors))
+        return -1;
     if ((HAS(14) || HAS(15) || HAS(16) || HAS(17)) && !HAS(13)) {
         int k = HAS(14) ? 14 : HAS(15) ? 15 : HAS(16) ? 16 : 17;
         set_error_at(p, PTD_ERR_PARSE, ERR_TOK(p, p->it[B(k)].key), "%s %s: %s= needs heat_capacity= (the thermal mass)",
@@ -1517,14 +1517,8 @@ static int do_load(parser *p)
         return -1;
     }
     /* the drag over speed: table(|w|:torque, ...) */
-    if (HAS(5)) {
-        const item *dt = &p->it[B(5)];
-        double *xs = NULL, *ys = NULL;
-        if (!(tok_is(p, dt->v0, "table") && p->t[dt->v0 + 1].kind == T_LP)) return expected(p, dt->v0, "table(speed:torque, ...)");
-        if (get_table(p, dt->v0, dt->v1 - 1, "speeds", &d.n_drag_points, &xs, &ys)) return -1;
-        d.drag_speeds = xs;
-        d.drag_torques = ys;
-    }
+    if (HAS(5) && key_table(p, B(5), "speeds", "table(speed:torque, ...)", &d.n_drag_points, &d.drag_speeds, &d.drag_torques))
+        return -1;
     d.name = name;
     st = ptd_add_load(p->m, &d, &id);
     return added(p, st);

@@ -763,6 +763,21 @@ ptd_status ptd__solver_select(ptd_model *m)
     return PTD_OK;
 }
 
+/* Room for at least need cache entries (the entries kept, the new ones empty); what names the caller. */
+static ptd_status grow_cache(ptd_model *m, int need, const char *what)
+{
+    ptd__solver *s = m->solver;
+    ptd__entry *grown;
+    if (s->cap >= need) return PTD_OK;
+    grown = (ptd__entry *)ptd__alloc(m, (size_t)need * sizeof(ptd__entry));
+    if (!grown) return ptd__fail(m, PTD_ERR_NOMEM, "%s: out of memory for %d cache entries", what, need);
+    memcpy(grown, s->entries, (size_t)s->cap * sizeof(ptd__entry));
+    ptd__free(m, s->entries);
+    s->entries = grown;
+    s->cap = need;
+    return PTD_OK;
+}
+
 /* Whether a one-word mask is a set of modes: no lossy mesh both driven backward and at rest. */
 static int prefactor_mask_valid(const ptd_model *m, unsigned long mask)
 {
@@ -784,7 +799,6 @@ ptd_status ptd__solver_prefactor(ptd_model *m)
     int k = m->n_mask_bits, w, n_sets;
     unsigned long mask, n_masks;
     unsigned long *saved;
-    ptd__entry *grown;
     if (k > PTD_PREFACTOR_MAX_SWITCHABLE)
         return ptd__fail(m, PTD_ERR_VALUE,
                          "prefactor all: %d switchable elements have 2^%d active sets%s, more than the %d allowed (at most %d elements); use prefactor none",
@@ -794,13 +808,9 @@ ptd_status ptd__solver_prefactor(ptd_model *m)
     /* a lossy mesh has three modes, not four: its force-set bit and its at-rest bit exclude each other */
     n_sets = 0;
     for (mask = 0; mask < n_masks; ++mask) n_sets += prefactor_mask_valid(m, mask);
-    if (s->cap < n_sets) {
-        grown = (ptd__entry *)ptd__alloc(m, (size_t)n_sets * sizeof(ptd__entry));
-        if (!grown) return ptd__fail(m, PTD_ERR_NOMEM, "prefactor all: out of memory for %d cache entries", n_sets);
-        memcpy(grown, s->entries, (size_t)s->cap * sizeof(ptd__entry));
-        ptd__free(m, s->entries);
-        s->entries = grown;
-        s->cap = n_sets;
+    {
+        ptd_status st = grow_cache(m, n_sets, "prefactor all");
+        if (st) return st;
     }
     saved = (unsigned long *)ptd__alloc(m, (size_t)m->mask_words * sizeof(unsigned long));
     if (!saved) return ptd__fail(m, PTD_ERR_NOMEM, "prefactor all: out of memory");
@@ -849,14 +859,9 @@ ptd_status ptd__solver_prefactor_masks(ptd_model *m, const unsigned long *masks,
     int i, used = 0, need;
     for (i = 0; i < s->cap; ++i) used += s->entries[i].used;
     need = used + n;
-    if (s->cap < need) {
-        ptd__entry *grown = (ptd__entry *)ptd__alloc(m, (size_t)need * sizeof(ptd__entry));
-        if (!grown) return ptd__fail(m, PTD_ERR_NOMEM, "prefactor sets: out of memory for %d cache entries", need);
-        memset(grown, 0, (size_t)need * sizeof(ptd__entry));
-        memcpy(grown, s->entries, (size_t)s->cap * sizeof(ptd__entry));
-        ptd__free(m, s->entries);
-        s->entries = grown;
-        s->cap = need;
+    {
+        ptd_status st = grow_cache(m, need, "prefactor sets");
+        if (st) return st;
     }
     saved = (unsigned long *)ptd__alloc(m, (size_t)m->mask_words * sizeof(unsigned long));
     if (!saved) return ptd__fail(m, PTD_ERR_NOMEM, "prefactor sets: out of memory");

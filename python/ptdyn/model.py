@@ -543,17 +543,23 @@ class Model(object):
                                  lib.ptd_default_damper_def(), name, a=self._body_id(a),
                                  b=self._body_id(b), damping=damping)
 
+    @staticmethod
+    def _table(value, key, x_field, y_field, keep, fields, xs="speeds", ys="values"):
+        """A table ``(x values, y values)`` into the def's fields ``n_<key>_points``, x_field,
+        y_field (C copies kept alive in keep); a length mismatch is a ValueError."""
+        xp, n = as_doubles(value[0], keep)
+        yp, n2 = as_doubles(value[1], keep)
+        if n != n2:
+            raise ValueError("%s: %d %s but %d %s" % (key, n, xs, n2, ys))
+        fields.update({"n_%s_points" % key: n, x_field: xp, y_field: yp})
+
     def _efficiency(self, value, key, keep, fields):
         """A constant efficiency, or a table over speed ``(speeds [rad/s], values)``: into the
         def's fields ``key`` or ``n_<key>_points`` / ``<key>_speeds`` / ``<key>_values``."""
         if value is None:
             return
         if isinstance(value, (tuple, list)) and len(value) == 2 and hasattr(value[0], "__len__"):
-            sp, n = as_doubles(value[0], keep)
-            vp, n2 = as_doubles(value[1], keep)
-            if n != n2:
-                raise ValueError("%s: %d speeds but %d values" % (key, n, n2))
-            fields.update({"n_%s_points" % key: n, "%s_speeds" % key: sp, "%s_values" % key: vp})
+            self._table(value, key, key + "_speeds", key + "_values", keep, fields)
         else:
             fields[key] = value
 
@@ -745,12 +751,7 @@ class Model(object):
         keep = []
         fields = dict(body=self._body_id(body), c0=c0, c1=c1, c2=c2)
         if drag is not None:
-            speeds, torques = drag
-            sp, n = as_doubles(speeds, keep)
-            tp, n2 = as_doubles(torques, keep)
-            if n != n2:
-                raise ValueError("drag: %d speeds but %d torques" % (n, n2))
-            fields.update(n_drag_points=n, drag_speeds=sp, drag_torques=tp)
+            self._table(drag, "drag", "drag_speeds", "drag_torques", keep, fields, ys="torques")
         d = self._def("ptd_load_def", lib.ptd_default_load_def(), keep, name, **fields)
         return self._element(self._add(lib.ptd_add_load, d))
 
