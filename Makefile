@@ -212,6 +212,7 @@ demo: deps
 	    --events out/at4_wot_events.csv --shifts out/at4_wot_shifts.csv --summary
 	@echo "shift table (out/at4_wot_shifts.csv):"
 	@column -s, -t < out/at4_wot_shifts.csv 2>/dev/null || cat out/at4_wot_shifts.csv
+	@MPLBACKEND=Agg $(PY) examples/plot_drive.py out/at4_wot.csv --plot out/at4_wot.png
 
 # bench/Makefile builds its own copies of the hooked core, one per flag set (-O3, -O3 -march=native),
 # in $(BUILD)/bench-o3 and $(BUILD)/bench-native, with the flags of the programs that link them.

@@ -5,7 +5,7 @@ the gear set lose in each gear".
                                                  [--t-end SECONDS] [--plot out.png]
 
 Runs `build/ptdyn drive models/at4.ptd --controller models/at4_tcu.cfg --cycle ...` (the CLI
-writes every controller tick, 10 ms), reads its CSV and integrates the
+writes every controller tick, 10 ms), reads its CSV with `ptdyn.read_csv` and integrates the
 loss power of every lossy mesh (the columns `<mesh>.loss` [W], trapezoidal over the ticks) by
 the gear the controller had engaged at the start of each tick; ticks inside a shift count as
 "shift".  The last column compares the sum with the exact loss integral of each mesh (the
@@ -21,6 +21,8 @@ import tempfile
 
 import numpy as np
 
+import ptdyn
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 GEAR_NAMES = {-1: "R", 0: "N", 1: "1st", 2: "2nd", 3: "3rd", 4: "4th"}
 
@@ -34,22 +36,6 @@ def run_drive(cycle, t_end, folder):
         cmd += ["--t-end", repr(t_end)]
     summary = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
     return out, summary
-
-
-class DriveColumns(dict):
-    """The columns of a `ptdyn drive` CSV by name (its header has the plant's columns, then the
-    driver's and the controller's: not the `ptdyn simulate` layout `ptdyn.read_csv` reads)."""
-
-    @property
-    def columns(self):
-        return list(self.keys())
-
-
-def read_drive_csv(path):
-    with open(path) as f:
-        names = f.readline().strip().split(",")
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    return DriveColumns((n, data[:, i]) for i, n in enumerate(names))
 
 
 def losses_per_gear(result):
@@ -78,7 +64,7 @@ def main(argv):
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as folder:
         path, summary = run_drive(args.cycle, args.t_end, folder)
-        result = read_drive_csv(path)
+        result = ptdyn.read_csv(path)
     table, seconds, meshes = losses_per_gear(result)
     exact = {m.group(1): float(m.group(2))
              for m in re.finditer(r"^\s+(\S+)\s+\S+\s+([0-9.e+-]+) J dissipated \(mesh loss\)", summary, re.M)}

@@ -303,7 +303,10 @@ def read_events_csv(path):
 
 
 def read_csv(path, events=None, model=None, host_options=None):
-    """A Result from a CSV file of ``ptdyn simulate --out`` (and its ``--events`` file).
+    """A Result from a CSV file of ``ptdyn simulate --out`` (and its ``--events`` file), or
+    of ``ptdyn drive --out``, whose rows go on after the plant's ``dof`` with the driver's and
+    the controller's columns (``<vehicle>.v_kmh``, ``cycle.v_kmh``, ``throttle``, ``gear``,
+    ``shift``, ``<element>.p_cmd``).
 
     ``events``: the path of the events file (``t,element,from,to``), or None for none.
     ``model``: the .ptd file (path) or ``Model`` the CSV was made from, for what a CSV file
@@ -319,9 +322,9 @@ def read_csv(path, events=None, model=None, host_options=None):
     path = os.fspath(path)
     with open(path, newline="") as f:
         header = f.readline().rstrip("\r\n").split(",")
-    if not header or header[0] != "t" or header[-1] != "dof":
-        raise ValueError("%s: not a ptdyn output file (the header must start with 't' and end "
-                         "with 'dof', got %r)" % (path, ",".join(header)[:200]))
+    if not header or header[0] != "t" or "dof" not in header:
+        raise ValueError("%s: not a ptdyn output file (the header must start with 't' and have "
+                         "the plant's 'dof' column, got %r)" % (path, ",".join(header)[:200]))
     data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, dtype=np.float64)
     if data.size == 0:
         data = np.empty((0, len(header)))
@@ -329,8 +332,10 @@ def read_csv(path, events=None, model=None, host_options=None):
         raise ValueError("%s: %d columns in the rows but %d in the header"
                          % (path, data.shape[1], len(header)))
 
+    plant = header[:header.index("dof")]    # (a drive file's own columns follow dof)
+
     def names(field):
-        return [c[:-len(field) - 1] for c in header if c.endswith("." + field)]
+        return [c[:-len(field) - 1] for c in plant if c.endswith("." + field)]
 
     kinds, options = None, {}
     if model is not None:

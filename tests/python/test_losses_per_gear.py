@@ -18,6 +18,7 @@ import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 np = pytest.importorskip("numpy")
+ptdyn = pytest.importorskip("ptdyn")
 
 
 def load_example():
@@ -31,7 +32,7 @@ def test_wot_losses_per_gear_follow_the_power_paths():
     ex = load_example()
     with tempfile.TemporaryDirectory() as folder:
         path, summary = ex.run_drive("wot_driveaway", 30.0, folder)
-        result = ex.read_drive_csv(path)
+        result = ptdyn.read_csv(path)
     table, seconds, meshes = ex.losses_per_gear(result)
     assert set(meshes) == {"pg1", "pg2", "fd"}
     for g in ("1st", "2nd", "3rd", "4th"):
@@ -66,3 +67,37 @@ def test_wot_losses_per_gear_follow_the_power_paths():
     print("balance residual %.3g of the engine work" % ((work - road - losses - kinetic) / work))
     assert work == pytest.approx(road + losses + kinetic, rel=1e-3)
     assert re.search(r"hottest: b2 1[0-9][0-9]\.[0-9] degC", summary), summary
+
+
+def test_drive_figure_and_drive_csv_reading():
+    """examples/plot_drive.py on a short WOT drive-away: ptdyn.read_csv reads the drive file
+    (the plant's columns up to dof, then the driver's and controller's), the figure has its five
+    panels with their labels, and the shift spans are the controller's shift flag."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    spec = importlib.util.spec_from_file_location("plot_drive", ROOT / "examples" / "plot_drive.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    ex = load_example()
+    with tempfile.TemporaryDirectory() as folder:
+        path, _ = ex.run_drive("wot_driveaway", 8.0, folder)
+        result = ptdyn.read_csv(path)
+        assert result.columns[result.columns.index("dof") + 1] == "car.v_kmh"
+        assert "car" in result.element_names and "c1r2" in result.body_names
+        spans = mod.shift_spans(result["t"], result["shift"])
+        assert len(spans) >= 2 and all(b > a for a, b in spans)   # garage shift and 1-2
+        png = pathlib.Path(folder) / "drive.png"
+        # keep the figure the function would close, to read its axes
+        captured = {}
+        real_close = plt.close
+        plt.close = lambda f=None: captured.setdefault("fig", f)
+        try:
+            mod.plot_drive(result, str(png))
+        finally:
+            plt.close = real_close
+        assert png.stat().st_size > 10000
+        labels = [a.get_ylabel() for a in captured["fig"].axes]
+        assert "speed [km/h]" in labels and "gear" in labels and "plate temperature [degC]" in labels
+        assert len(captured["fig"].axes) == 6                     # five panels and the throttle axis
+        real_close(captured["fig"])

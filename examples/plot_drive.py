@@ -1,0 +1,100 @@
+"""The figure of a drive: what a calibration engineer looks at after `ptdyn drive`.
+
+    .venv/bin/python examples/plot_drive.py out/at4_wot.csv [--t-end S] [--plot out/at4_wot.png]
+
+Reads the CSV of `ptdyn drive ... --out FILE` with `ptdyn.read_csv` and draws, over time:
+vehicle speed against the cycle [km/h] with the driver's throttle; engine and turbine speeds
+[rpm]; the controller's gear; the shift elements' pressure commands and actual pressures [bar];
+the plate temperatures [degC]; every shift shaded.  `make demo` writes out/at4_wot.png from the
+WOT drive-away.
+"""
+import argparse
+import sys
+
+import numpy as np
+
+import ptdyn
+
+RPM = 60.0 / (2.0 * np.pi)
+
+
+def shift_spans(t, shifting):
+    """(start, end) times of the runs of rows with the controller's shift flag set."""
+    spans, start = [], None
+    for i, s in enumerate(shifting):
+        if s and start is None:
+            start = t[i]
+        elif not s and start is not None:
+            spans.append((start, t[i]))
+            start = None
+    if start is not None:
+        spans.append((start, t[-1]))
+    return spans
+
+
+def plot_drive(result, path, t_end=None, title=None):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    t = result["t"]
+    keep = t <= t_end if t_end is not None else np.ones(len(t), dtype=bool)
+    t = t[keep]
+    cols = result.columns
+    vehicle = next((c for c in cols if c.endswith(".v_kmh") and not c.startswith("cycle.")), None)
+    elements = [c[:-6] for c in cols if c.endswith(".p_cmd")]
+    fig, ax = plt.subplots(5, 1, figsize=(10, 11), sharex=True,
+                           gridspec_kw={"height_ratios": [1.2, 1.0, 0.6, 1.0, 0.9]})
+    if vehicle:
+        ax[0].plot(t, result[vehicle][keep], label="vehicle", color="C0")
+    ax[0].plot(t, result["cycle.v_kmh"][keep], "--", label="cycle", color="0.4", lw=1)
+    ax[0].set_ylabel("speed [km/h]")
+    thr = ax[0].twinx()
+    thr.plot(t, result["throttle"][keep], color="C3", lw=0.8, alpha=0.7)
+    thr.set_ylabel("throttle [-]", color="C3")
+    thr.set_ylim(-0.05, 1.05)
+    ax[0].legend(loc="upper left")
+    for body, label in (("engine", "engine"), ("turbine", "turbine")):
+        if body + ".w" in result:
+            ax[1].plot(t, result[body + ".w"][keep] * RPM, label=label)
+    ax[1].set_ylabel("speed [rpm]")
+    ax[1].legend(loc="upper left")
+    ax[2].step(t, result["gear"][keep], where="post", color="k")
+    ax[2].set_ylabel("gear")
+    ax[2].set_yticks(range(-1, 5))
+    for i, name in enumerate(elements):
+        color = "C%d" % i
+        ax[3].plot(t, result[name + ".p_cmd"][keep] / 1e5, color=color, lw=0.8, ls="--")
+        if name + ".p" in result:
+            ax[3].plot(t, result[name + ".p"][keep] / 1e5, color=color, label=name)
+    ax[3].set_ylabel("pressure [bar]\n(dashed: command)")
+    ax[3].legend(loc="upper left", ncol=len(elements))
+    for i, name in enumerate(elements):
+        if name + ".temp" in result:
+            ax[4].plot(t, result[name + ".temp"][keep] - 273.15, color="C%d" % i, label=name)
+    ax[4].set_ylabel("plate temperature [degC]")
+    ax[4].set_xlabel("time [s]")
+    ax[4].legend(loc="upper left", ncol=len(elements))
+    for a in ax:
+        a.grid(alpha=0.3)
+        for s0, s1 in shift_spans(t, result["shift"][keep]):
+            a.axvspan(s0, s1, color="C1", alpha=0.12, lw=0)
+    fig.suptitle(title or "drive (shaded: shifts)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def main(argv):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("csv")
+    ap.add_argument("--t-end", type=float, default=None)
+    ap.add_argument("--plot", default="out/drive.png")
+    args = ap.parse_args(argv)
+    result = ptdyn.read_csv(args.csv)
+    plot_drive(result, args.plot, args.t_end, title="%s (shaded: shifts)" % args.csv)
+    print("wrote %s" % args.plot)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
