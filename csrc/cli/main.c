@@ -27,7 +27,7 @@
 
 static const char *const usage_lines[] = {
     "usage: ptdyn simulate MODEL.ptd --t-end T --dt H [--output-dt D] [--out FILE.csv|FILE.npy]\n",
-    "                      [--events FILE.csv] [--summary] [--tolerance TOL] [--csv-digits 17]\n",
+    "                      [--events FILE.csv] [--shifts FILE.csv] [--summary] [--tolerance TOL] [--csv-digits 17]\n",
     "       ptdyn check MODEL.ptd [--ratio IN OUT]\n",
     "       ptdyn drive MODEL.ptd --controller CONFIG --cycle CYCLE.csv [--t-end T] [--dt H]\n",
     "                   [--output-dt D] --out FILE.csv [--events FILE.csv] [--shifts FILE.csv] [--summary]\n",
@@ -35,7 +35,8 @@ static const char *const usage_lines[] = {
     "  simulate  integrate from the start time to T (absolute, s) with RK4 steps of at most H (s),\n",
     "            writing a CSV row every D s (default H) to FILE.csv ('-' = standard output),\n",
     "            or float64 records to FILE.npy (NumPy); --csv-digits 17 writes %.17g numbers;\n",
-    "            --events writes the mode transitions, --summary prints shift-quality figures;\n",
+    "            --events writes the mode transitions, --summary prints shift-quality figures,\n",
+    "            --shifts writes them, one CSV row per shift (the columns of Python's Result.shifts);\n",
     "            --tolerance: error-controlled DP54 steps (rtol = atol = TOL, H the largest step).\n",
     "            Runs longer than a second show their progress when standard error is a terminal;\n",
     "            ^C (SIGINT) ends the run with the rows so far and exit status 130.\n",
@@ -388,16 +389,17 @@ static int is_friction(const ptd_model *m, ptd_id e)
     return k == PTD_CLUTCH || k == PTD_BRAKE;
 }
 
-static void print_summary(run *r, const char *out_torque_spec)
+/* The event log still readable (*first: how many are gone from the ring), the element kinds and
+ * the shifts of the run (ptd_find_shifts, at most one per event); the caller frees ev, kinds, sh. */
+static void find_shifts(run *r, ptd_event **ev_out, long *n_out, long *first_out, ptd_element_kind **kinds_out,
+                        ptd_shift_figures **sh_out, int *n_shift)
 {
-    long n = 0, i, k;
+    long n = 0, i, k, first = 0;
     ptd_event *ev = NULL;
     ptd_element_kind *kinds = NULL;
     ptd_shift_figures *sh = NULL;
-    long first = 0;
-    int n_shift = 0, j;
     int e;
-
+    *n_shift = 0;
     ptd_model_event_count(r->m, &n);
     if (n > 0) ev = (ptd_event *)malloc((size_t)n * sizeof(ptd_event));
     k = 0;
@@ -415,7 +417,66 @@ static void print_summary(run *r, const char *out_torque_spec)
     if (kinds != NULL && n > 0) sh = (ptd_shift_figures *)malloc((size_t)n * sizeof(ptd_shift_figures));
     if (kinds != NULL && (sh != NULL || n == 0))
         ptd_find_shifts(kinds, r->ne, ev, n, r->s_t, r->s_a, r->n_out_terms > 0 ? r->s_tq : NULL, r->n_rows, sh,
-                        (int)n, &n_shift);
+                        (int)n, n_shift);
+    *ev_out = ev;
+    *n_out = n;
+    *first_out = first;
+    *kinds_out = kinds;
+    *sh_out = sh;
+}
+
+/* --shifts FILE.csv: one row per shift, the figures of ptd_shift_figures (Result.shifts' columns) */
+static int write_shifts(run *r, FILE *f)
+{
+    static const char *const cols =
+        "oncoming,released,t_start,t_release,t_lock,torque_phase,inertia_phase,t_window_end,window_rows,accel_peak,"
+        "accel_min,accel_max,accel_p2p,torque_before,t_torque_before,torque_min,t_torque_min,torque_dip,torque_peak,"
+        "t_torque_peak,torque_hole,t_torque_hole,jerk_peak,t_jerk_peak\n";
+    ptd_event *ev;
+    ptd_element_kind *kinds;
+    ptd_shift_figures *sh;
+    long n, first;
+    int n_shift, j, c;
+    find_shifts(r, &ev, &n, &first, &kinds, &sh, &n_shift);
+    fputs(cols, f);
+    for (j = 0; sh != NULL && j < n_shift && j < n; j++) {
+        const ptd_shift_figures *s = &sh[j];
+        double v[22];
+        char num[CLI_NUMBER_MAX];
+        v[0] = s->t_start; v[1] = s->t_release; v[2] = s->t_lock; v[3] = s->torque_phase; v[4] = s->inertia_phase;
+        v[5] = s->t_window_end; v[6] = (double)s->n_window_rows; v[7] = s->accel_peak; v[8] = s->accel_min;
+        v[9] = s->accel_max; v[10] = s->accel_max - s->accel_min; v[11] = s->torque_before; v[12] = s->t_torque_before;
+        v[13] = s->torque_min; v[14] = s->t_torque_min; v[15] = s->torque_dip; v[16] = s->torque_peak;
+        v[17] = s->t_torque_peak; v[18] = s->torque_hole; v[19] = s->t_torque_hole; v[20] = s->jerk_peak;
+        v[21] = s->t_jerk_peak;
+        fprintf(f, "%s,%s", ptd_element_name(r->m, s->oncoming), s->released > 0 ? ptd_element_name(r->m, s->released) : "");
+        for (c = 0; c < 22; c++) {
+            if (v[c] != v[c]) {
+                fputs(",nan", f);
+            } else {
+                cli_format_double(plain_zero(v[c]), num);
+                fprintf(f, ",%s", num);
+            }
+        }
+        fputc('\n', f);
+    }
+    free(sh);
+    free(kinds);
+    free(ev);
+    return ferror(f) ? -1 : 0;
+}
+
+static void print_summary(run *r, const char *out_torque_spec)
+{
+    long n = 0, i;
+    ptd_event *ev = NULL;
+    ptd_element_kind *kinds = NULL;
+    ptd_shift_figures *sh = NULL;
+    long first = 0;
+    int n_shift = 0, j;
+    int e;
+
+    find_shifts(r, &ev, &n, &first, &kinds, &sh, &n_shift);
 
     printf("shift summary (output body %s, output torque %s)\n", ptd_body_name(r->m, r->out_body),
            out_torque_spec ? out_torque_spec : "none");
@@ -504,7 +565,7 @@ static ptd_status write_events(const ptd_model *m, FILE *f)
 
 static int cmd_simulate(int argc, char **argv)
 {
-    const char *path = NULL, *out_path = NULL, *ev_path = NULL, *spec, *t_end_arg = NULL, *dt_arg = NULL,
+    const char *path = NULL, *out_path = NULL, *ev_path = NULL, *sh_path = NULL, *spec, *t_end_arg = NULL, *dt_arg = NULL,
                *odt_arg = NULL;
     double t_end = 0.0, dt = 0.0, out_dt = 0.0, t0 = 0.0;
     char msg[MSG_SIZE];
@@ -540,7 +601,7 @@ static int cmd_simulate(int argc, char **argv)
                 return usage(NULL);
             }
         } else if (strcmp(a, "--t-end") == 0 || strcmp(a, "--dt") == 0 || strcmp(a, "--output-dt") == 0 ||
-                   strcmp(a, "--out") == 0 || strcmp(a, "--events") == 0) {
+                   strcmp(a, "--out") == 0 || strcmp(a, "--events") == 0 || strcmp(a, "--shifts") == 0) {
             double x;
             if (i + 1 >= argc) {
                 fprintf(stderr, "ptdyn: %s needs a value\n", a);
@@ -551,6 +612,8 @@ static int cmd_simulate(int argc, char **argv)
                 out_path = argv[i];
             } else if (strcmp(a, "--events") == 0) {
                 ev_path = argv[i];
+            } else if (strcmp(a, "--shifts") == 0) {
+                sh_path = argv[i];
             } else if (time_arg(a, argv[i], strcmp(a, "--t-end") != 0, &x) != 0) {
                 return usage(NULL);
             } else if (strcmp(a, "--t-end") == 0) {
@@ -601,7 +664,7 @@ static int cmd_simulate(int argc, char **argv)
     r.nb = ptd_model_body_count(r.m);
     r.ne = ptd_model_element_count(r.m);
     r.n_cols = ptd_model_output_count(r.m);
-    r.want_summary = summary && r.nb > 0;
+    r.want_summary = (summary || sh_path != NULL) && r.nb > 0; /* (the shifts need the output series) */
     r.out_body = r.nb;
     spec = ptd_load_host_option(&extra, "output_body");
     if (spec != NULL) {
@@ -764,6 +827,16 @@ static int cmd_simulate(int argc, char **argv)
                 fprintf(stderr, "ptdyn: error writing '%.200s'\n", ev_path);
                 rc = 1;
             }
+        }
+    }
+    if (sh_path != NULL && rc == 0) {
+        FILE *f = fopen(sh_path, "w");
+        if (f == NULL) {
+            fprintf(stderr, "ptdyn: cannot write '%.200s'\n", sh_path);
+            rc = 1;
+        } else if (write_shifts(&r, f) != 0 || fclose(f) != 0) {
+            fprintf(stderr, "ptdyn: error writing '%.200s'\n", sh_path);
+            rc = 1;
         }
     }
     if (summary && rc == 0) {

@@ -136,3 +136,32 @@ def test_result_from_csv_says_why_it_cannot():
     res.element_kinds = None
     with pytest.raises(ValueError, match="kinds"):
         res.shift_records()
+
+
+def test_cli_shifts_file_equals_result_shifts():
+    """`ptdyn simulate --shifts FILE.csv` writes the figures of Result.shifts (the same C
+    analysis), column for column and to the last bit (the file's numbers round-trip)."""
+    pd = pytest.importorskip("pandas")
+    if not CLI.is_file():
+        pytest.skip("%s is missing: build it with `make`" % CLI)
+    path = ROOT / "models" / "at4_shift12.ptd"
+    out = ROOT / "out"
+    out.mkdir(exist_ok=True)
+    csv = out / "test_cli_shifts.csv"
+    subprocess.run([str(CLI), "simulate", str(path), "--t-end", "2.5", "--dt", "1e-3", "--shifts", str(csv)],
+                   check=True, cwd=str(ROOT), capture_output=True)
+    cli = pd.read_csv(csv, keep_default_na=False, na_values=["nan"])
+    with ptdyn.Model.load(path, max_step=1e-3) as m:
+        res = m.run(2.5, 1e-3)
+    df = res.shifts.reset_index(drop=True)
+    assert list(cli.columns) == list(df.columns)
+    assert len(cli) == len(df) == 1
+    for col in df.columns:
+        a, b = df[col].iloc[0], cli[col].iloc[0]
+        if isinstance(a, str) or a is None:
+            assert (a or "") == (b if isinstance(b, str) else ""), col
+        elif math.isnan(a):
+            assert math.isnan(b), col
+        else:
+            assert a == b, col
+    csv.unlink()
