@@ -341,6 +341,7 @@ static void prefactor_and_snapshot_with_the_rest_mode(void **state)
     assert_true(i1.n_events >= 3);                               /* rest -> input drives -> ... -> brake */
     assert_int_equal(i1.n_analyze, i0.n_analyze);
     assert_int_equal(i1.n_factor, i0.n_factor);
+    assert_int_equal(i1.n_alloc, i0.n_alloc);                   /* nothing allocated while stepping */
     OK(m, ptd_body_get_state(m, 2, &x1));
     OK(m, ptd_model_restore_state(m, buf, size));
     OK(m, ptd_model_advance(m, 1.5));
@@ -419,6 +420,18 @@ static void efficiency_over_speed(void **state)
     OK(m, ptd_model_advance(m, 1.5));
     OK(m, ptd_model_get_info(m, &i1));
     assert_int_equal(i1.n_factor, i0.n_factor);                     /* no refactorization for eta(w) */
+    {
+        /* warm: the same run again allocates nothing, in ptdyn or in SuiteSparse */
+        ptd_model_info w0, w1;
+        long ss0;
+        OK(m, ptd_model_reset(m));
+        OK(m, ptd_model_get_info(m, &w0));
+        ss0 = suitesparse_allocations();
+        OK(m, ptd_model_advance(m, 1.5));
+        OK(m, ptd_model_get_info(m, &w1));
+        assert_int_equal(w1.n_alloc, w0.n_alloc);
+        assert_int_equal(suitesparse_allocations(), ss0);
+    }
     OK(m, ptd_body_get_state(m, 1, &bi));
     OK(m, ptd_body_get_state(m, 2, &bo));
     want = reference(gear_rate, 1.5);
@@ -487,5 +500,6 @@ int main(void)
         cmocka_unit_test(prefactor_and_snapshot_with_the_rest_mode),
         cmocka_unit_test(efficiency_over_speed),
     };
+    count_suitesparse_allocations();
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
