@@ -35,12 +35,12 @@ $(OUT)/bench_dp54: bench_dp54.c $(TOP)/include/ptdyn.h $(TOP)/build/libptdyn.a
 	$(CC) -std=c99 -O2 -Wall -Wextra -I$(TOP)/include $< $(TOP)/build/libptdyn.a -lklu -lamd -lcolamd -lbtf -lsuitesparseconfig -lm -o $@
 
 # the rig loop uses only the public API and the shipped library
-$(OUT)/bench_rig: bench_rig.c $(TOP)/include/ptdyn.h $(TOP)/build/libptdyn.a
+$(OUT)/bench_rig: bench_rig.c bench_util.h $(TOP)/include/ptdyn.h $(TOP)/build/libptdyn.a
 	@mkdir -p $(OUT)
 	$(CC) -std=c99 -O2 -Wall -Wextra -I$(TOP)/include $< $(TOP)/build/libptdyn.a -lklu -lamd -lcolamd -lbtf -lsuitesparseconfig -lm -o $@
 
 # the whole transmission with the reference controller on a rig (public APIs, shipped libraries)
-$(OUT)/bench_rig_drive: bench_rig_drive.c $(TOP)/include/ptdyn.h $(TOP)/include/ptdyn_tcu.h $(TOP)/build/libptdyn.a $(TOP)/build/libptdyn_tcu.a
+$(OUT)/bench_rig_drive: bench_rig_drive.c bench_util.h $(TOP)/include/ptdyn.h $(TOP)/include/ptdyn_tcu.h $(TOP)/build/libptdyn.a $(TOP)/build/libptdyn_tcu.a
 	@mkdir -p $(OUT)
 	$(CC) -std=c99 -O2 -Wall -Wextra -I$(TOP)/include $< $(TOP)/build/libptdyn_tcu.a $(TOP)/build/libptdyn.a -lklu -lamd -lcolamd -lbtf -lsuitesparseconfig -lm -o $@
 

@@ -512,7 +512,7 @@ ptd_status ptd__solver_prefactor(ptd_model *m);
 /* The mask of the i-th cached set (mask_words words, the cache's), or NULL. */
 const unsigned long *ptd__solver_cached_mask(const ptd_model *m, int i);
 /* Build the active sets of masks[0..n) now (the cache grows to hold them). */
-ptd_status ptd__solver_prefactor_masks(ptd_model *m, const unsigned long *masks, int n);
+ptd_status ptd__solver_prefactor_masks(ptd_model *m, const unsigned long *masks, int n, const char *what);
 void ptd__solver_cache_size(const ptd_model *m, int *sets, double *bytes);
 /* Share the torque of a redundant group (the lambdas of a stored evaluation at t, states x). */
 void ptd__solver_share(ptd_model *m, double t, const double *x, double *lambda);

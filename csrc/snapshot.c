@@ -474,7 +474,7 @@ ptd_status ptd_model_prefactor_sets(ptd_model *m, const void *buf, long size)
             }
         }
     }
-    st = ptd__solver_prefactor_masks(m, masks, (int)n);
+    st = ptd__solver_prefactor_masks(m, masks, (int)n, "prefactor sets");
     ptd__free(m, masks);
     return st;
 }

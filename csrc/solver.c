@@ -795,44 +795,29 @@ static int prefactor_mask_valid(const ptd_model *m, unsigned long mask)
  * cache grows to hold the rest, and the current set is the one the initial modes chose. */
 ptd_status ptd__solver_prefactor(ptd_model *m)
 {
-    ptd__solver *s = m->solver;
-    int k = m->n_mask_bits, w, n_sets;
+    int k = m->n_mask_bits, w, n_sets = 0;
     unsigned long mask, n_masks;
-    unsigned long *saved;
+    unsigned long *masks;
+    ptd_status st;
     if (k > PTD_PREFACTOR_MAX_SWITCHABLE)
         return ptd__fail(m, PTD_ERR_VALUE,
                          "prefactor all: %d switchable elements have 2^%d active sets%s, more than the %d allowed (at most %d elements); use prefactor none",
                          m->n_switch, k, k > m->n_switch ? " (a lossy mesh counts twice: its at-rest row)" : "",
                          1 << PTD_PREFACTOR_MAX_SWITCHABLE, PTD_PREFACTOR_MAX_SWITCHABLE);
     n_masks = 1UL << k;
+    masks = (unsigned long *)ptd__alloc(m, (size_t)(n_masks + 1) * (size_t)m->mask_words * sizeof(unsigned long));
+    if (!masks) return ptd__fail(m, PTD_ERR_NOMEM, "prefactor all: out of memory");
     /* a lossy mesh has three modes, not four: its force-set bit and its at-rest bit exclude each other */
-    n_sets = 0;
-    for (mask = 0; mask < n_masks; ++mask) n_sets += prefactor_mask_valid(m, mask);
-    {
-        ptd_status st = grow_cache(m, n_sets, "prefactor all");
-        if (st) return st;
-    }
-    saved = (unsigned long *)ptd__alloc(m, (size_t)m->mask_words * sizeof(unsigned long));
-    if (!saved) return ptd__fail(m, PTD_ERR_NOMEM, "prefactor all: out of memory");
-    memcpy(saved, m->mask, (size_t)m->mask_words * sizeof(unsigned long));
     for (mask = 0; mask < n_masks; ++mask) {
-        ptd_status st;
+        unsigned long *dst = masks + (size_t)n_sets * (size_t)m->mask_words;
         if (!prefactor_mask_valid(m, mask)) continue;
-        for (w = 0; w < m->mask_words; ++w) m->mask[w] = 0UL;
-        m->mask[0] = mask; /* k <= 12 bits: one word */
-        st = ptd__solver_select(m);
-        if (st == PTD_ERR_SINGULAR || st == PTD_ERR_TOPOLOGY) continue;
-        if (st) {
-            ptd__free(m, saved);
-            return st;
-        }
+        for (w = 0; w < m->mask_words; ++w) dst[w] = 0UL;
+        dst[0] = mask; /* k <= 12 bits: one word */
+        n_sets++;
     }
-    /* back to the initial set (cached now); its redundant flags are the elements' again */
-    memcpy(m->mask, saved, (size_t)m->mask_words * sizeof(unsigned long));
-    ptd__free(m, saved);
-    s->current = -1;
-    m->message[0] = '\0'; /* the skipped singular sets leave no message behind */
-    return ptd__solver_select(m);
+    st = ptd__solver_prefactor_masks(m, masks, n_sets, "prefactor all");
+    ptd__free(m, masks);
+    return st;
 }
 
 /* The mask of the i-th cached active set (0-based among the used entries; mask_words words,
@@ -852,7 +837,7 @@ const unsigned long *ptd__solver_cached_mask(const ptd_model *m, int i)
 /* Build every active set of masks[0..n) (n_words each) now, the cache grown to hold them with
  * the ones it has; sets that cannot be entered (singular) are skipped, as by prefactor all.  The
  * current set and its redundant flags are restored.  Outside the step loop only. */
-ptd_status ptd__solver_prefactor_masks(ptd_model *m, const unsigned long *masks, int n)
+ptd_status ptd__solver_prefactor_masks(ptd_model *m, const unsigned long *masks, int n, const char *what)
 {
     ptd__solver *s = m->solver;
     unsigned long *saved;
@@ -860,11 +845,11 @@ ptd_status ptd__solver_prefactor_masks(ptd_model *m, const unsigned long *masks,
     for (i = 0; i < s->cap; ++i) used += s->entries[i].used;
     need = used + n;
     {
-        ptd_status st = grow_cache(m, need, "prefactor sets");
+        ptd_status st = grow_cache(m, need, what);
         if (st) return st;
     }
     saved = (unsigned long *)ptd__alloc(m, (size_t)m->mask_words * sizeof(unsigned long));
-    if (!saved) return ptd__fail(m, PTD_ERR_NOMEM, "prefactor sets: out of memory");
+    if (!saved) return ptd__fail(m, PTD_ERR_NOMEM, "%s: out of memory", what);
     memcpy(saved, m->mask, (size_t)m->mask_words * sizeof(unsigned long));
     for (i = 0; i < n; ++i) {
         ptd_status st;
