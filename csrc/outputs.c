@@ -116,6 +116,18 @@ ptd_status ptd_element_get_state(const ptd_model *m, ptd_id element, ptd_element
     return PTD_OK;
 }
 
+/* An element's reported torque (the <e>.tau column): the class's torque routine where the whole
+ * state costs more (capacities, map lookups), else the state's. */
+static double element_torque(const ptd_model *m, const ptd__element *el)
+{
+    ptd_element_state es;
+    if (el->cls->torque) return el->cls->torque(m, el);
+    memset(&es, 0, sizeof es);
+    es.mode = el->sw >= 0 ? el->mode : PTD_MODE_NONE;
+    if (el->cls->state) el->cls->state(m, el, &es);
+    return es.torque;
+}
+
 static ptd_status copy_vec(const ptd_model *m, const double *src, double *out, int n)
 {
     ptd_status st = check_run(m);
@@ -137,11 +149,7 @@ ptd_status ptd_model_get_torques(const ptd_model *m, double *out, int n)
     if (st) return st;
     if (!out || n < m->n_elements)
         return PTD_ERR_ARGUMENT;
-    for (i = 0; i < m->n_elements; ++i) {
-        ptd_element_state es;
-        ptd_element_get_state(m, i + 1, &es);
-        out[i] = es.torque;
-    }
+    for (i = 0; i < m->n_elements; ++i) out[i] = element_torque(m, &m->elements[i]);
     return PTD_OK;
 }
 
@@ -276,18 +284,7 @@ ptd_status ptd_model_output_row(const ptd_model *m, double *row, int n)
         row[c++] = m->w[i];
         row[c++] = m->now.wdot[i];
     }
-    for (i = 0; i < m->n_elements; ++i) {
-        const ptd__element *el = &m->elements[i];
-        ptd_element_state es;
-        if (el->cls->torque) {
-            row[c++] = el->cls->torque(m, el); /* (the whole state costs capacities and map lookups) */
-            continue;
-        }
-        memset(&es, 0, sizeof es);
-        es.mode = el->sw >= 0 ? el->mode : PTD_MODE_NONE;
-        if (el->cls->state) el->cls->state(m, el, &es);
-        row[c++] = es.torque;
-    }
+    for (i = 0; i < m->n_elements; ++i) row[c++] = element_torque(m, &m->elements[i]);
     for (i = 0; i < m->n_elements; ++i) {
         const ptd__element *el = &m->elements[i];
         if (!el->cls->output_values) continue;
